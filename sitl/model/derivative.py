@@ -1,0 +1,147 @@
+"""The state derivative x_dot = f(t, x, u, wind) of the 52-state model, compiled.
+
+A(q) q_ddot = Q(q, q_dot, u, wind) - B(q, q_dot)  (Eq. kin_mat), with
+Q = aerodynamics (BEMT) + tether (elastic catenary at C) + brakes (sigma_i u_i on psi_i, EOM_con).
+f is pure: it reads nothing but its arguments and remembers nothing between calls.
+Coordinates whose `free` entry is 0 are held still (their rows of A become the identity).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .aerodynamics import rotor_aero
+from .kinematics import coordinate_index, frame_angular
+from .mechanics import mass_and_bias
+from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
+                      OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
+                      P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
+                      R_BRAKE_POWER, STATUS_INFLOW_NO_CONVERGENCE, STATUS_OK,
+                      STATUS_SINGULAR_MASS_MATRIX, STATUS_TETHER_BELOW_GROUND,
+                      STATUS_TETHER_INVALID, STATUS_TETHER_NO_CONVERGENCE)
+from .tether import catenary_hv
+
+
+@njit(cache=True)
+def tether_force(q, p, gen_force, out):
+    """Adds the catenary's pull on C to gen_force[0:3]; returns a STATUS_* code."""
+    l_p = math.hypot(q[0], q[1])
+    h, v, code = catenary_hv(l_p, q[2], p[P_TETHER_LENGTH], p[P_TETHER_WEIGHT], p[P_TETHER_EA])
+    out[OUT_TETHER_H] = h
+    out[OUT_TETHER_V] = v
+    out[OUT_TETHER_TENSION] = math.hypot(h, v)
+    out[OUT_TETHER_ANGLE] = math.atan2(h, v)
+    out[OUT_TETHER_REGIME] = code
+    if code < 0:
+        if code == -1:
+            return STATUS_TETHER_BELOW_GROUND
+        if code == -2:
+            return STATUS_TETHER_NO_CONVERGENCE
+        return STATUS_TETHER_INVALID
+    if l_p > 0.0:
+        gen_force[0] -= h * q[0] / l_p
+        gen_force[1] -= h * q[1] / l_p
+    gen_force[2] -= v
+    return STATUS_OK
+
+
+@njit(cache=True)
+def generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
+                       q_aero, q_tether, q_brake, out, elem_force):
+    """Fills the three parts of Q separately (each zeroed first) and the outputs; returns status."""
+    q = x[:n_q]
+    qd = x[n_q:]
+    q_aero[:] = 0.0
+    q_tether[:] = 0.0
+    q_brake[:] = 0.0
+    out[:] = 0.0
+    status = STATUS_OK
+    c_f, g_mat, w_f, al_f = frame_angular(q, qd)
+    for i in range(hub_pos.shape[0]):
+        kp = coordinate_index(i, n_blades)
+        q_brake[kp] = spin[i] * u[i]
+        base = OUT_ROTOR + i * N_OUT_PER_ROTOR
+        out[base + R_BRAKE_POWER] = -spin[i] * u[i] * qd[kp]
+        if p[P_AERO_ON] != 0.0:
+            passes = rotor_aero(i, q, qd, wind, c_f, w_f, p, hub_pos, spin, elem_s, elem_ds,
+                                n_blades, q_aero, out, elem_force[i])
+            if passes < 0:
+                status = STATUS_INFLOW_NO_CONVERGENCE
+        else:
+            out[base] = spin[i] * qd[kp]
+    if p[P_TETHER_ON] != 0.0:
+        tether_status = tether_force(q, p, q_tether, out)
+        if tether_status != STATUS_OK:
+            status = tether_status
+    out[OUT_STATUS] = status
+    return status
+
+
+@njit(cache=True)
+def cholesky_solve(a_mat, rhs):
+    """Solves a_mat y = rhs for symmetric positive definite a_mat (overwritten); False if not SPD."""
+    n = rhs.shape[0]
+    for j in range(n):
+        s = a_mat[j, j]
+        for k in range(j):
+            s -= a_mat[j, k] * a_mat[j, k]
+        if not s > 0.0:
+            return False
+        d = math.sqrt(s)
+        a_mat[j, j] = d
+        for i in range(j + 1, n):
+            s = a_mat[i, j]
+            for k in range(j):
+                s -= a_mat[i, k] * a_mat[j, k]
+            a_mat[i, j] = s / d
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= a_mat[i, k] * rhs[k]
+        rhs[i] = s / a_mat[i, i]
+    for i in range(n - 1, -1, -1):
+        s = rhs[i]
+        for k in range(i + 1, n):
+            s -= a_mat[k, i] * rhs[k]
+        rhs[i] = s / a_mat[i, i]
+    return True
+
+
+@njit(cache=True)
+def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
+             xdot, out):
+    """Writes x_dot into `xdot` and the per-step outputs into `out`; returns a STATUS_* code."""
+    n_q = x.shape[0] // 2
+    q = x[:n_q]
+    qd = x[n_q:]
+    a_mat = np.empty((n_q, n_q))
+    b_vec = np.empty(n_q)
+    q_aero = np.empty(n_q)
+    q_tether = np.empty(n_q)
+    q_brake = np.empty(n_q)
+    elem_force = np.empty((hub_pos.shape[0], n_blades, elem_s.shape[0], 3))
+    mass_and_bias(q, qd, p, hub_pos, frame_inertia, n_blades, a_mat, b_vec)
+    status = generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
+                                q_aero, q_tether, q_brake, out, elem_force)
+    rhs = q_aero + q_tether + q_brake - b_vec
+    for j in range(n_q):
+        if free[j] == 0.0:
+            a_mat[j, :] = 0.0
+            a_mat[:, j] = 0.0
+            a_mat[j, j] = 1.0
+            rhs[j] = 0.0
+    if not cholesky_solve(a_mat, rhs):
+        status = STATUS_SINGULAR_MASS_MATRIX
+        out[OUT_STATUS] = status
+    for j in range(n_q):
+        xdot[j] = qd[j] * free[j]
+        xdot[n_q + j] = rhs[j]
+    return status
+
+
+def new_outputs():
+    """A zeroed output buffer of the right size."""
+    return np.zeros(N_OUT)

@@ -1,0 +1,201 @@
+"""Vehicle and environment parameters: frozen dataclasses, loadable from TOML, validated on load.
+
+Every field carries its unit, its allowed range and its provenance in `field(metadata=...)`:
+"paper" (Table 1 or the text of Noboni & Das 2026), "assumed" (MODEL.md fixes a default the paper
+omits) or "calibrated" (fitted to the paper's published results, see docs/calibration.md).
+Angles are stored in degrees where a person types them (TOML) and converted once when packed.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+
+class ParameterError(ValueError):
+    """A parameter file or override is invalid; the message names the field and the allowed range."""
+
+
+def _param(default: float | int, unit: str, low: float, high: float, source: str, doc: str):
+    return field(default=default, metadata={"unit": unit, "min": low, "max": high,
+                                            "source": source, "doc": doc})
+
+
+@dataclass(frozen=True)
+class AirframeParams:
+    """The rigid frame and the four hubs (MODEL.md §2)."""
+
+    frame_mass_kg: float = _param(27.2, "kg", 0.1, 1e4, "paper", "frame mass m_f")
+    hub_mass_kg: float = _param(1.0, "kg", 1e-3, 1e3, "paper", "mass of one hub m_h")
+    hub_radius_m: float = _param(0.0762, "m", 0.0, 1.0, "paper",
+                                 "hub disc radius r_h; also the flap-hinge offset")
+    hub_spacing_m: float = _param(11.754, "m", 0.1, 100.0, "paper",
+                                  "distance l between opposite hub centres [assumed: hub layout]")
+    hub_height_m: float = _param(0.03048, "m", -10.0, 10.0, "paper",
+                                 "height d of the hub centres above C along z2")
+
+
+@dataclass(frozen=True)
+class RotorParams:
+    """One rotor's blades; all four rotors are identical (lateral ones mirrored)."""
+
+    blade_mass_kg: float = _param(2.5418, "kg", 1e-3, 1e3, "paper",
+                                  "mass m_b of one blade, a uniform slender rod")
+    tip_radius_m: float = _param(3.048, "m", 0.1, 50.0, "paper",
+                                 "rotor radius R: hub axis to blade tip at zero flap")
+    chord_m: float = _param(0.14, "m", 0.01, 1.0, "calibrated",
+                            "blade chord c (provisional, inside MODEL.md §7's flying band)")
+    collective_pitch_deg: float = _param(3.3, "deg", -10.0, 20.0, "calibrated",
+                                         "blade pitch theta_0 (provisional, see chord_m)")
+    elements_per_blade: int = _param(10, "-", 1, 100, "paper",
+                                     "spanwise blade elements used by the BEMT")
+
+
+@dataclass(frozen=True)
+class AirfoilParams:
+    """NACA 0012 section polar over the full range of angle of attack [assumed]."""
+
+    lift_slope_per_rad: float = _param(5.73, "1/rad", 0.1, 10.0, "assumed",
+                                       "attached-flow lift slope a")
+    drag_c0: float = _param(0.0087, "-", 0.0, 1.0, "assumed", "C_d = c0 + c1 alpha + c2 alpha^2")
+    drag_c1: float = _param(-0.0216, "1/rad", -1.0, 1.0, "assumed", "linear drag coefficient c1")
+    drag_c2: float = _param(0.400, "1/rad^2", 0.0, 10.0, "assumed", "quadratic drag coefficient c2")
+    stall_angle_deg: float = _param(12.0, "deg", 2.0, 30.0, "assumed",
+                                    "angle where the blend to the flat plate is half way")
+    stall_blend_width_deg: float = _param(2.0, "deg", 0.1, 10.0, "assumed",
+                                          "width of the smooth attached-to-flat-plate blend")
+    flat_plate_normal_coefficient: float = _param(1.98, "-", 0.5, 3.0, "assumed",
+                                                  "post-stall normal-force coefficient C_N,max")
+
+
+@dataclass(frozen=True)
+class TetherParams:
+    """Elastic catenary tether from the ground anchor O to the frame centre C (MODEL.md §5)."""
+
+    length_m: float = _param(1000.0, "m", 1.0, 1e5, "paper", "unstretched tether length l_t")
+    linear_density_kg_per_m: float = _param(0.022, "kg/m", 1e-5, 10.0, "paper",
+                                            "mass per unit length sigma_t")
+    axial_stiffness_n: float = _param(4.17e6, "N", 1.0, 1e12, "paper", "axial stiffness EA")
+
+
+@dataclass(frozen=True)
+class EnvironmentParams:
+    """Uniform wind along +X by default, standard air, standard gravity."""
+
+    gravity_m_per_s2: float = _param(9.81, "m/s^2", 0.0, 100.0, "paper", "gravity g")
+    air_density_kg_per_m3: float = _param(1.225, "kg/m^3", 0.0, 10.0, "assumed",
+                                          "air density rho (sea level ISA)")
+    wind_speed_m_per_s: float = _param(10.0, "m/s", 0.0, 60.0, "paper", "uniform wind V_w")
+    wind_direction_deg: float = _param(0.0, "deg", -360.0, 360.0, "assumed",
+                                       "direction the wind blows toward, from +X toward +Y")
+
+
+@dataclass(frozen=True)
+class LimitParams:
+    """Where the integrator declares the run diverged (non-finite states are always fatal)."""
+
+    max_flap_deg: float = _param(45.0, "deg", 1.0, 90.0, "assumed", "largest |theta| before a flap stop")
+    min_rotor_speed_rad_per_s: float = _param(-5.0, "rad/s", -1e3, 0.0, "assumed",
+                                              "slowest sigma_i psi_dot_i (negative = reversed)")
+    max_rotor_speed_rad_per_s: float = _param(100.0, "rad/s", 1.0, 1e3, "assumed",
+                                              "fastest sigma_i psi_dot_i (tip near Mach 0.9)")
+    max_tilt_deg: float = _param(80.0, "deg", 1.0, 180.0, "assumed", "largest |xi| or |beta|")
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Everything the model needs: one section per physical part."""
+
+    airframe: AirframeParams = field(default_factory=AirframeParams)
+    rotor: RotorParams = field(default_factory=RotorParams)
+    airfoil: AirfoilParams = field(default_factory=AirfoilParams)
+    tether: TetherParams = field(default_factory=TetherParams)
+    environment: EnvironmentParams = field(default_factory=EnvironmentParams)
+    limits: LimitParams = field(default_factory=LimitParams)
+
+    def __post_init__(self) -> None:
+        check_consistency(self)
+
+
+SECTIONS: dict[str, type] = {f.name: f.default_factory for f in fields(VehicleParams)}  # type: ignore[misc]
+
+
+def _check_value(section: str, name: str, value: Any, meta: Mapping[str, Any], kind: type) -> Any:
+    where = f"[{section}] {name}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{where} = {value!r}: expected a number in {meta['unit']}")
+    if kind is int and not float(value).is_integer():
+        raise ParameterError(f"{where} = {value!r}: expected a whole number")
+    if not math.isfinite(value) or not meta["min"] <= value <= meta["max"]:
+        raise ParameterError(f"{where} = {value!r} {meta['unit']} is out of range "
+                             f"[{meta['min']:g}, {meta['max']:g}]")
+    return kind(value)
+
+
+def _build_section(section: str, values: Mapping[str, Any]):
+    cls = SECTIONS[section]
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise ParameterError(f"[{section}] unknown key {unknown[0]!r}; allowed: {', '.join(known)}")
+    kwargs = {}
+    for name, value in values.items():
+        kind = int if isinstance(known[name].default, int) else float
+        kwargs[name] = _check_value(section, name, value, known[name].metadata, kind)
+    return cls(**kwargs)
+
+
+def check_consistency(params: VehicleParams) -> None:
+    """Checks that involve more than one field (single fields are checked on load)."""
+    a, r = params.airframe, params.rotor
+    if r.tip_radius_m <= a.hub_radius_m:
+        raise ParameterError(f"[rotor] tip_radius_m = {r.tip_radius_m} m must exceed "
+                             f"[airframe] hub_radius_m = {a.hub_radius_m} m")
+    adjacent_hub_distance = a.hub_spacing_m / math.sqrt(2.0)
+    if 2.0 * r.tip_radius_m >= adjacent_hub_distance:
+        raise ParameterError(f"[rotor] tip_radius_m = {r.tip_radius_m} m: adjacent rotors overlap "
+                             f"(must be < {adjacent_hub_distance / 2:.3f} m for hub_spacing_m = "
+                             f"{a.hub_spacing_m} m)")
+
+
+def params_from_dict(data: Mapping[str, Any], base: VehicleParams | None = None) -> VehicleParams:
+    """Overrides `base` (defaults if None) with a {section: {key: value}} mapping, validated."""
+    base = base or VehicleParams()
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise ParameterError(f"unknown section [{unknown[0]}]; allowed: {', '.join(SECTIONS)}")
+    changes = {}
+    for section, values in data.items():
+        if not isinstance(values, Mapping):
+            raise ParameterError(f"[{section}] must be a table of key = value pairs")
+        current = {f.name: getattr(getattr(base, section), f.name)
+                   for f in fields(SECTIONS[section])}
+        changes[section] = _build_section(section, {**current, **values})
+    return replace(base, **changes)
+
+
+def load_params(path: str | Path) -> VehicleParams:
+    """Reads a TOML parameter file; any section or key may be omitted (defaults apply)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(f"parameter file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"{path}: not valid TOML ({err})") from None
+    try:
+        return params_from_dict(data)
+    except ParameterError as err:
+        raise ParameterError(f"{path}: {err}") from None
+
+
+def describe_params() -> list[dict[str, Any]]:
+    """One row per parameter (section, name, default, unit, range, source, doc) for docs and tests."""
+    rows = []
+    for section, cls in SECTIONS.items():
+        for f in fields(cls):
+            rows.append({"section": section, "name": f.name, "default": f.default, **f.metadata})
+    return rows
