@@ -18,13 +18,14 @@ import math
 import numpy as np
 from numba import njit
 
-from .kinematics import blade_axes, coordinate_index, cross, dot
+from .kinematics import blade_axes, coordinate_index
 from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD1, P_CD2,
                       P_CHORD, P_CN_MAX, P_HUB_RADIUS, P_LIFT_SLOPE, P_PITCH, P_RHO, P_STALL,
                       P_STALL_WIDTH, P_TIP_RADIUS, R_AERO_POWER, R_HFORCE, R_INFLOW, R_MU,
                       R_OMEGA, R_THRUST, R_TORQUE)
+from .vec3 import add, axpy, cross, dot, rows_transpose_times, scale, sub
 
-INFLOW_TOLERANCE_M_S = 1e-10
+INFLOW_TOLERANCE_M_S = 3e-8  # loads then err by < 1e-5 N; a 4th pass per rotor costs 25 %
 INFLOW_MAX_PASSES = 40
 
 
@@ -62,17 +63,7 @@ def polar(alpha, p):
     return cl, cd, dcl, dcd
 
 
-@njit(cache=True)
-def wrap_angle(a):
-    """a wrapped to (-pi, pi]."""
-    while a > math.pi:
-        a -= 2.0 * math.pi
-    while a <= -math.pi:
-        a += 2.0 * math.pi
-    return a
-
-
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def element_load(wy, wz, sigma, k_elem, p):
     """(F_y, F_z, dF_z/dw_z) on one element in blade axes; k_elem = rho c ds / 2.
 
@@ -84,28 +75,42 @@ def element_load(wy, wz, sigma, k_elem, p):
         return 0.0, 0.0, 0.0
     u = math.sqrt(u2)
     u_t = -wy_m
-    phi = math.atan2(wz, u_t)
-    alpha = wrap_angle(phi + p[P_PITCH])
+    alpha = math.atan2(wz, u_t) + p[P_PITCH]
+    if alpha > math.pi:
+        alpha -= 2.0 * math.pi
+    elif alpha <= -math.pi:
+        alpha += 2.0 * math.pi
     cl, cd, dcl, dcd = polar(alpha, p)
-    fz = k_elem * u * (-cl * wy_m + cd * wz)
+    normal = cd * wz - cl * wy_m
+    fz = k_elem * u * normal
     fy = sigma * k_elem * u * (cl * wz + cd * wy_m)
-    dphi = u_t / u2
-    dfz = k_elem * ((wz / u) * (-cl * wy_m + cd * wz)
-                    + u * (-dcl * dphi * wy_m + dcd * dphi * wz + cd))
+    dfz = k_elem * (wz * normal + u_t * (dcd * wz - dcl * wy_m)) / u + k_elem * u * cd
     return fy, fz, dfz
 
 
 @njit(cache=True)
-def _thrust_pass(v, w0y, w0z, cos_theta, sigma, k_elem, n_blades, n_el, p):
-    """Element thrust along z2 and its derivative with respect to the inflow v (N, N s/m)."""
+def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, sums, elem_f):
+    """Loads at inflow v: returns (thrust along z2, its derivative in v).
+
+    Fills sums[n] = (sum F_y, sum F_z, sum s F_y, sum s F_z) per blade and elem_f[n, e] =
+    (F_y, F_z), so the pass that converges the inflow also delivers the loads.
+    """
     t = 0.0
     dt = 0.0
     for n in range(n_blades):
         ct = cos_theta[n]
-        for e in range(n_el):
+        fy_sum = fz_sum = sfy_sum = sfz_sum = 0.0
+        for e in range(elem_s.shape[0]):
             fy, fz, dfz = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], p)
-            t += fz * ct
+            elem_f[n, e, 0] = fy
+            elem_f[n, e, 1] = fz
+            fy_sum += fy
+            fz_sum += fz
+            sfy_sum += elem_s[e] * fy
+            sfz_sum += elem_s[e] * fz
             dt -= dfz * ct * ct
+        sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3] = fy_sum, fz_sum, sfy_sum, sfz_sum
+        t += fz_sum * ct
     return t, dt
 
 
@@ -119,35 +124,57 @@ def _momentum_thrust(v, v_par, v_perp, rho_area):
 
 
 @njit(cache=True)
-def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, n_blades, n_el, v_par, v_perp, p):
+def _momentum_root(t0, dt0, v0, v_par, v_perp, rho_area):
+    """Root of t0 + dt0 (v - v0) = T_momentum(v): the element thrust linearised at v0.
+
+    Solving the cheap momentum side exactly leaves only the element side's curvature to the
+    outer iteration, which saves one pass over the blade elements per rotor.
+    """
+    v = v0
+    for _ in range(30):
+        tm, dtm = _momentum_thrust(v, v_par, v_perp, rho_area)
+        h = t0 + dt0 * (v - v0) - tm
+        dh = dt0 - dtm
+        if not dh < 0.0:
+            return math.nan
+        step = h / dh
+        v -= step
+        if abs(step) < 1e-14 * (1.0 + abs(v)):
+            break
+    return v
+
+
+@njit(cache=True)
+def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_par, v_perp, p,
+                 sums, elem_f):
     """Uniform induced velocity v_i (m/s) and the number of element passes it took.
 
-    g(v) = T_elements(v) - T_momentum(v) decreases through its root; Newton steps are kept
-    inside the bracket the iterates have found, bisecting when a step would leave it.
-    Returns a negative pass count if it did not converge.
+    g(v) = T_elements(v) - T_momentum(v) decreases through its root. Each pass linearises the
+    element thrust and solves the momentum relation exactly; iterates are kept inside the
+    bracket found so far (bisecting otherwise). The loads of the last pass, at the returned v_i,
+    are left in sums and elem_f. Returns a negative pass count if it did not converge.
     """
     rho_area = p[P_RHO] * math.pi * p[P_TIP_RADIUS] ** 2
-    if rho_area == 0.0:
-        return 0.0, 0
     lo, hi = -math.inf, math.inf
     v = 0.0
     for it in range(1, INFLOW_MAX_PASSES + 1):
-        t, dt = _thrust_pass(v, w0y, w0z, cos_theta, sigma, k_elem, n_blades, n_el, p)
-        tm, dtm = _momentum_thrust(v, v_par, v_perp, rho_area)
-        g = t - tm
-        dg = dt - dtm
+        t, dt = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p,
+                              sums, elem_f)
+        if rho_area == 0.0:
+            return 0.0, it
+        g = t - _momentum_thrust(v, v_par, v_perp, rho_area)[0]
+        if g == 0.0:
+            return v, it
         if g > 0.0:
             lo = v
         else:
             hi = v
-        step = -g / dg if dg < 0.0 else math.inf
-        v_new = v + step
-        if not (lo < v_new < hi):
+        v_new = _momentum_root(t, dt, v, v_par, v_perp, rho_area)
+        if not (lo <= v_new <= hi):
             if math.isfinite(lo) and math.isfinite(hi):
                 v_new = 0.5 * (lo + hi)
             else:
-                scale = 1.0 + 2.0 * abs(v)
-                v_new = v + scale if g > 0.0 else v - scale
+                v_new = v + (1.0 + 2.0 * abs(v)) * (1.0 if g > 0.0 else -1.0)
         if abs(v_new - v) < INFLOW_TOLERANCE_M_S * (1.0 + abs(v)):
             return v, it
         v = v_new
@@ -155,79 +182,74 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, n_blades, n_el, v_par, v_pe
 
 
 @njit(cache=True)
-def rotor_aero(i, q, qd, wind, c_f, w_f, p, hub_pos, spin, elem_s, elem_ds, n_blades,
+def rotor_aero(i, q, qd, wind, c_f, gax, w_f, p, hub_pos, spin, elem_s, elem_ds, n_blades,
                gen_force, out, elem_force):
     """Adds rotor i's aerodynamic generalized forces to gen_force; fills its outputs.
 
-    elem_force (n_blades, n_el, 3) receives the inertial force on every element.
+    elem_force (n_blades, n_el, 3) receives the inertial force on every element. Loads are
+    summed per blade (force and moment about the hinge) before projection, which is exact.
     """
     kp = coordinate_index(i, n_blades)
     sigma = spin[i]
     r_h = p[P_HUB_RADIUS]
     n_el = elem_s.shape[0]
     z2 = c_f[2]
-    rho1 = c_f.T @ hub_pos[i]
-    v_hub = qd[0:3] + cross(w_f, rho1)
-    w_a = w_f + qd[kp] * z2
-    rel_hub = wind - v_hub
+    rho1 = rows_transpose_times(c_f, (hub_pos[i, 0], hub_pos[i, 1], hub_pos[i, 2]))
+    v_hub = add((qd[0], qd[1], qd[2]), cross(w_f, rho1))
+    w_a = axpy(w_f, qd[kp], z2)
+    rel_hub = sub((wind[0], wind[1], wind[2]), v_hub)
     v_perp = dot(rel_hub, z2)
-    in_plane = rel_hub - v_perp * z2
+    in_plane = axpy(rel_hub, -v_perp, z2)
     v_par = math.sqrt(dot(in_plane, in_plane))
 
     k_elem = 0.5 * p[P_RHO] * p[P_CHORD] * elem_ds
     w0y = np.empty((n_blades, n_el))
     w0z = np.empty((n_blades, n_el))
     cos_theta = np.empty(n_blades)
-    axes = np.empty((n_blades, 4, 3))
     for n in range(n_blades):
         kt = kp + 1 + n
         e_a, y_a, e_b, z_b = blade_axes(c_f, q[kp] + n * 0.5 * math.pi, q[kt])
-        axes[n, 0], axes[n, 1], axes[n, 2], axes[n, 3] = e_a, y_a, e_b, z_b
         cos_theta[n] = math.cos(q[kt])
-        w_b = w_a - qd[kt] * y_a
-        v_hinge = v_hub + cross(w_a, r_h * e_a)
-        base = wind - v_hinge
-        spin_part = cross(w_b, e_b)  # element velocity = v_hinge + s * (w_b x e_b)
+        w_b = axpy(w_a, -qd[kt], y_a)
+        base = sub(rel_hub, cross(w_a, scale(e_a, r_h)))  # air relative to the hinge
+        spin_part = cross(w_b, e_b)  # element velocity = hinge velocity + s (w_b x e_b)
+        by, bz = dot(base, y_a), dot(base, z_b)
+        sy, sz = dot(spin_part, y_a), dot(spin_part, z_b)
         for e in range(n_el):
-            w0 = base - elem_s[e] * spin_part
-            w0y[n, e] = dot(w0, y_a)
-            w0z[n, e] = dot(w0, z_b)
+            w0y[n, e] = by - elem_s[e] * sy
+            w0z[n, e] = bz - elem_s[e] * sz
 
-    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, n_blades, n_el,
-                               v_par, v_perp, p)
+    sums = np.empty((n_blades, 4))
+    elem_f = np.empty((n_blades, n_el, 2))
+    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_par,
+                               v_perp, p, sums, elem_f)
     out[OUT_INFLOW_PASSES] += abs(passes)
 
-    total_force = np.zeros(3)
+    total_force = (0.0, 0.0, 0.0)
     shaft_torque = 0.0
+    moment_sum = (0.0, 0.0, 0.0)
     for n in range(n_blades):
-        e_a, y_a, e_b, z_b = axes[n, 0], axes[n, 1], axes[n, 2], axes[n, 3]
-        fy_sum = fz_sum = sfy_sum = sfz_sum = 0.0
+        e_a, y_a, e_b, z_b = blade_axes(c_f, q[kp] + n * 0.5 * math.pi, q[kp + 1 + n])
+        fy_sum, fz_sum, sfy_sum, sfz_sum = sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3]
         for e in range(n_el):
-            fy, fz, _ = element_load(w0y[n, e], w0z[n, e] - v_i * cos_theta[n], sigma,
-                                     k_elem[e], p)
-            elem_force[n, e] = fy * y_a + fz * z_b
-            fy_sum += fy
-            fz_sum += fz
-            sfy_sum += elem_s[e] * fy
-            sfz_sum += elem_s[e] * fz
-        force = fy_sum * y_a + fz_sum * z_b
-        moment = sfy_sum * z_b - sfz_sum * y_a  # about the hinge
-        arm = rho1 + r_h * e_a
-        moment_c = cross(arm, force) + moment  # about C
-        gen_force[0:3] += force
-        gen_force[3] += dot(c_f[0], moment_c)
-        gen_force[4] += -math.sin(q[5]) * moment_c[0] + math.cos(q[5]) * moment_c[1]
-        gen_force[5] += moment_c[2]
-        tau = dot(z2, cross(r_h * e_a, force) + moment)
+            for r in range(3):
+                elem_force[n, e, r] = elem_f[n, e, 0] * y_a[r] + elem_f[n, e, 1] * z_b[r]
+        force = axpy(scale(y_a, fy_sum), fz_sum, z_b)
+        moment = axpy(scale(z_b, sfy_sum), -sfz_sum, y_a)  # about the hinge
+        hinge_moment = add(cross(scale(e_a, r_h), force), moment)  # about the hub centre
+        tau = dot(z2, hinge_moment)
         gen_force[kp] += tau
         gen_force[kp + 1 + n] += sfz_sum
-        total_force += force
+        total_force = add(total_force, force)
+        moment_sum = add(moment_sum, add(cross(rho1, force), hinge_moment))
         shaft_torque += tau
+    for r in range(3):
+        gen_force[r] += total_force[r]
+        gen_force[3 + r] += dot(gax[r], moment_sum)
 
-    thrust = dot(total_force, z2)
     base_out = OUT_ROTOR + i * N_OUT_PER_ROTOR
     out[base_out + R_OMEGA] = sigma * qd[kp]
-    out[base_out + R_THRUST] = thrust
+    out[base_out + R_THRUST] = dot(total_force, z2)
     out[base_out + R_TORQUE] = sigma * shaft_torque
     out[base_out + R_HFORCE] = dot(total_force, in_plane) / v_par if v_par > 0.0 else 0.0
     omega_abs = abs(qd[kp])

@@ -1,0 +1,146 @@
+"""Blade-element aerodynamics: the polar, the inflow solution, and the signs of autorotation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sitl.model import layout
+from sitl.model.aerodynamics import element_load, polar
+from sitl.model.model import Model
+from sitl.model.packing import N_OUT_PER_ROTOR, R_INFLOW, R_THRUST, R_TORQUE, pack
+from sitl.model.states import representative_state
+
+
+@pytest.fixture(scope="module")
+def p(params):
+    return pack(params).p
+
+
+def test_polar_attached_range_is_the_naca0012_fit(p):
+    for alpha in np.radians([-6.0, -1.0, 0.0, 2.0, 7.0]):
+        cl, cd, _, _ = polar(alpha, p)
+        assert cl == pytest.approx(5.73 * alpha, abs=1e-12)
+        assert cd == pytest.approx(0.0087 - 0.0216 * alpha + 0.400 * alpha**2, abs=1e-12)
+
+
+def test_polar_is_smooth_over_the_full_circle(p):
+    alphas = np.linspace(-math.pi + 1e-9, math.pi, 20001)
+    values = np.array([polar(a, p) for a in alphas])
+    assert np.all(np.isfinite(values))
+    # No step anywhere, stall and reverse flow included: every change between neighbouring
+    # samples is explained by the slope (a jump of even 0.01 would show).
+    step = alphas[1] - alphas[0]
+    jumps = np.abs(np.diff(values[:, :2], axis=0))
+    slopes = np.maximum(np.abs(values[1:, 2:]), np.abs(values[:-1, 2:]))
+    assert np.all(jumps <= 1.01 * slopes * step + 1e-9)
+    # The analytic slopes match finite differences everywhere.
+    h = 1e-7
+    for a in np.linspace(-3.1, 3.1, 311):
+        fd = (np.array(polar(a + h, p)) - np.array(polar(a - h, p))) / (2 * h)
+        np.testing.assert_allclose(polar(a, p)[2:], fd[:2], atol=2e-5)
+
+
+def test_flat_plate_past_stall_and_in_reverse_flow(p):
+    cl, cd, _, _ = polar(math.radians(90.0), p)
+    assert abs(cl) < 1e-9 and cd == pytest.approx(1.98 + 0.0087)
+    cl, cd, _, _ = polar(math.radians(179.0), p)
+    assert abs(cl) < 0.05 and cd < 0.05  # edge-on again, trailing edge first
+
+
+def test_element_load_derivative_matches_finite_difference(p):
+    for wy, wz in [(-40.0, 1.0), (-10.0, 3.0), (5.0, 1.0), (-3.0, -4.0)]:
+        for sigma in (1.0, -1.0):
+            k = 0.02
+            fd = (element_load(sigma * wy, wz + 1e-6, sigma, k, p)[1]
+                  - element_load(sigma * wy, wz - 1e-6, sigma, k, p)[1]) / 2e-6
+            assert element_load(sigma * wy, wz, sigma, k, p)[2] == pytest.approx(fd, rel=1e-6)
+
+
+def test_mirrored_element_sees_the_same_airfoil(p):
+    fy, fz, _ = element_load(-40.0, 1.0, 1.0, 0.02, p)
+    fy_m, fz_m, _ = element_load(40.0, 1.0, -1.0, 0.02, p)
+    assert fz_m == pytest.approx(fz) and fy_m == pytest.approx(-fy)
+    assert fz > 0.0  # upflow through a turning blade lifts it
+
+
+def test_inflow_satisfies_glauert_momentum(model):
+    x = representative_state()
+    out = model.evaluate(x, np.zeros(4), model.default_wind)[1]
+    rho_area = 1.225 * math.pi * 3.048**2
+    z2 = np.array([math.sin(x[layout.BETA]), 0.0, math.cos(x[layout.BETA])])
+    rel = model.default_wind  # the frame is at rest
+    v_perp = rel @ z2
+    v_par = np.linalg.norm(rel - v_perp * z2)
+    for i in range(4):
+        thrust = out[i * N_OUT_PER_ROTOR + R_THRUST]
+        v_i = out[i * N_OUT_PER_ROTOR + R_INFLOW]
+        momentum = 2 * rho_area * v_i * math.hypot(v_par, v_perp - v_i)
+        assert thrust > 100.0 and v_i > 0.0
+        assert thrust == pytest.approx(momentum, rel=1e-6)
+
+
+def _held_frame_model(params):
+    free = np.ones(layout.N_Q)
+    free[: layout.N_FRAME] = 0.0
+    return Model(params, tether=False, free=free)
+
+
+def _mirror_of_rotor_a(x):
+    """Rotor D (sigma = -1) in the X-Z mirror image of rotor A's state."""
+    x = x.copy()
+    for offset in (0, layout.N_Q):
+        x[offset + layout.PSI[2]] = -x[offset + layout.PSI[0]]
+        for m in range(4):
+            x[offset + layout.THETA[2, m]] = x[offset + layout.THETA[0, (-m) % 4]]
+    return x
+
+
+def _settle(model, omega0, seconds=60.0):
+    x = representative_state(model.params, rotor_speed_rad_s=omega0)
+    x[layout.POSITION] = [0.0, 0.0, 300.0]
+    return model.advance(x, 0.0, 0.005, int(seconds / 0.005), np.zeros(4), model.default_wind)
+
+
+def test_held_rotor_autorotates_its_own_way_and_lifts(params):
+    """Frame held at beta = 5 deg in 10 m/s wind: from below and from above, every rotor settles
+    at one autorotation speed, turning its own way (sigma_i), lifting."""
+    model = _held_frame_model(params)
+    slow, fast = _settle(model, 11.0, seconds=90.0), _settle(model, 20.0)
+    omega_slow, omega_fast = layout.rotor_speeds(slow.x), layout.rotor_speeds(fast.x)
+    assert np.all(omega_slow > 14.0) and np.all(omega_fast < 16.5)  # it moved toward each other
+    np.testing.assert_allclose(omega_slow, omega_fast, rtol=0.01)
+    np.testing.assert_array_equal(np.sign(slow.x[layout.N_Q + layout.PSI]), layout.SPIN_SIGN)
+    for i in range(4):
+        assert fast.outputs[i * N_OUT_PER_ROTOR + R_THRUST] > 200.0
+
+
+def test_stalled_rotor_winds_down(params):
+    """Released far below its autorotation speed (mu > 0.4), a rotor does not start itself."""
+    model = _held_frame_model(params)
+    result = _settle(model, 8.0, seconds=20.0)
+    assert np.all(layout.rotor_speeds(result.x) < 8.0)
+
+
+def test_mirrored_rotors_lift_equally_at_mirrored_states(params, rng):
+    model = _held_frame_model(params)
+    x = representative_state(params)
+    x[layout.THETA[0]] = np.radians([3.0, 5.5, 4.0, 2.0])
+    x[layout.N_Q + layout.THETA[0]] = [0.3, -0.1, 0.2, 0.05]
+    x[layout.PSI[0]] = 0.4
+    xm = _mirror_of_rotor_a(x)
+    out = model.evaluate(xm, np.zeros(4), model.default_wind)[1]
+    a = out[0:N_OUT_PER_ROTOR]
+    d = out[2 * N_OUT_PER_ROTOR: 3 * N_OUT_PER_ROTOR]
+    np.testing.assert_allclose(d, a, rtol=1e-10, atol=1e-9)
+    # The flaps differ blade to blade, so a wrong blade mapping would show.
+    xr = xm.copy()
+    xr[layout.PSI[2]] += 0.3
+    d2 = model.evaluate(xr, np.zeros(4), model.default_wind)[1][2 * N_OUT_PER_ROTOR + R_THRUST]
+    assert abs(d2 - d[R_THRUST]) > 1e-3
+
+
+def test_no_wind_no_motion_no_force(model):
+    x = representative_state(rotor_speed_rad_s=0.0, coning_deg=0.0)
+    parts = model.generalized_forces(x, np.zeros(4), np.zeros(3))
+    assert np.all(parts["aero"] == 0.0)
