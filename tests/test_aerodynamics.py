@@ -52,14 +52,16 @@ def test_element_load_derivative_matches_finite_difference(p):
     for wy, wz in [(-40.0, 1.0), (-10.0, 3.0), (5.0, 1.0), (-3.0, -4.0)]:
         for sigma in (1.0, -1.0):
             k = 0.02
-            fd = (element_load(sigma * wy, wz + 1e-6, sigma, k, p)[1]
-                  - element_load(sigma * wy, wz - 1e-6, sigma, k, p)[1]) / 2e-6
-            assert element_load(sigma * wy, wz, sigma, k, p)[2] == pytest.approx(fd, rel=1e-6)
+            plus = np.array(element_load(sigma * wy, wz + 1e-6, sigma, k, p))
+            minus = np.array(element_load(sigma * wy, wz - 1e-6, sigma, k, p))
+            fd = (plus[:2] - minus[:2]) / 2e-6
+            np.testing.assert_allclose(element_load(sigma * wy, wz, sigma, k, p)[2:], fd,
+                                       rtol=1e-6)
 
 
 def test_mirrored_element_sees_the_same_airfoil(p):
-    fy, fz, _ = element_load(-40.0, 1.0, 1.0, 0.02, p)
-    fy_m, fz_m, _ = element_load(40.0, 1.0, -1.0, 0.02, p)
+    fy, fz, _, _ = element_load(-40.0, 1.0, 1.0, 0.02, p)
+    fy_m, fz_m, _, _ = element_load(40.0, 1.0, -1.0, 0.02, p)
     assert fz_m == pytest.approx(fz) and fy_m == pytest.approx(-fy)
     assert fz > 0.0  # upflow through a turning blade lifts it
 
@@ -77,7 +79,7 @@ def test_inflow_satisfies_glauert_momentum(model):
         v_i = out[i * N_OUT_PER_ROTOR + R_INFLOW]
         momentum = 2 * rho_area * v_i * math.hypot(v_par, v_perp - v_i)
         assert thrust > 100.0 and v_i > 0.0
-        assert thrust == pytest.approx(momentum, rel=1e-6)
+        assert thrust == pytest.approx(momentum, rel=1e-8)
 
 
 def _held_frame_model(params):

@@ -25,7 +25,7 @@ from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD
                       R_OMEGA, R_THRUST, R_TORQUE)
 from .vec3 import add, axpy, cross, dot, rows_transpose_times, scale, sub
 
-INFLOW_TOLERANCE_M_S = 3e-8  # loads then err by < 1e-5 N; a 4th pass per rotor costs 25 %
+INFLOW_LINEAR_STEP_M_S = 1e-3  # see solve_inflow
 INFLOW_MAX_PASSES = 40
 
 
@@ -65,14 +65,14 @@ def polar(alpha, p):
 
 @njit(cache=True, fastmath=True)
 def element_load(wy, wz, sigma, k_elem, p):
-    """(F_y, F_z, dF_z/dw_z) on one element in blade axes; k_elem = rho c ds / 2.
+    """(F_y, F_z, dF_y/dw_z, dF_z/dw_z) on one element in blade axes; k_elem = rho c ds / 2.
 
     wy, wz: air velocity relative to the element on y_b, z_b (before mirroring).
     """
     wy_m = sigma * wy
     u2 = wy_m * wy_m + wz * wz
     if u2 == 0.0:
-        return 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0
     u = math.sqrt(u2)
     u_t = -wy_m
     alpha = math.atan2(wz, u_t) + p[P_PITCH]
@@ -82,35 +82,43 @@ def element_load(wy, wz, sigma, k_elem, p):
         alpha += 2.0 * math.pi
     cl, cd, dcl, dcd = polar(alpha, p)
     normal = cd * wz - cl * wy_m
+    chordwise = cl * wz + cd * wy_m
     fz = k_elem * u * normal
-    fy = sigma * k_elem * u * (cl * wz + cd * wy_m)
-    dfz = k_elem * (wz * normal + u_t * (dcd * wz - dcl * wy_m)) / u + k_elem * u * cd
-    return fy, fz, dfz
+    fy = sigma * k_elem * u * chordwise
+    dfz = k_elem * ((wz * normal + u_t * (dcd * wz - dcl * wy_m)) / u + u * cd)
+    dfy = sigma * k_elem * ((wz * chordwise + u_t * (dcl * wz + dcd * wy_m)) / u + u * cl)
+    return fy, fz, dfy, dfz
 
 
 @njit(cache=True)
 def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, sums, elem_f):
     """Loads at inflow v: returns (thrust along z2, its derivative in v).
 
-    Fills sums[n] = (sum F_y, sum F_z, sum s F_y, sum s F_z) per blade and elem_f[n, e] =
-    (F_y, F_z), so the pass that converges the inflow also delivers the loads.
+    Fills sums[n, 0:4] = (sum F_y, sum F_z, sum s F_y, sum s F_z) per blade and sums[n, 4:8]
+    their derivatives in w_z, and elem_f[n, e] = (F_y, F_z, dF_y/dw_z, dF_z/dw_z), so the pass
+    that converges the inflow also delivers the loads.
     """
     t = 0.0
     dt = 0.0
     for n in range(n_blades):
         ct = cos_theta[n]
-        fy_sum = fz_sum = sfy_sum = sfz_sum = 0.0
+        f0 = f1 = f2 = f3 = d0 = d1 = d2 = d3 = 0.0
         for e in range(elem_s.shape[0]):
-            fy, fz, dfz = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], p)
-            elem_f[n, e, 0] = fy
-            elem_f[n, e, 1] = fz
-            fy_sum += fy
-            fz_sum += fz
-            sfy_sum += elem_s[e] * fy
-            sfz_sum += elem_s[e] * fz
-            dt -= dfz * ct * ct
-        sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3] = fy_sum, fz_sum, sfy_sum, sfz_sum
-        t += fz_sum * ct
+            fy, fz, dfy, dfz = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], p)
+            elem_f[n, e, 0], elem_f[n, e, 1], elem_f[n, e, 2], elem_f[n, e, 3] = fy, fz, dfy, dfz
+            s = elem_s[e]
+            f0 += fy
+            f1 += fz
+            f2 += s * fy
+            f3 += s * fz
+            d0 += dfy
+            d1 += dfz
+            d2 += s * dfy
+            d3 += s * dfz
+        sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3] = f0, f1, f2, f3
+        sums[n, 4], sums[n, 5], sums[n, 6], sums[n, 7] = d0, d1, d2, d3
+        t += f1 * ct
+        dt -= d1 * ct * ct
     return t, dt
 
 
@@ -145,18 +153,54 @@ def _momentum_root(t0, dt0, v0, v_par, v_perp, rho_area):
 
 
 @njit(cache=True)
-def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_par, v_perp, p,
-                 sums, elem_f):
+def seed_inflow(omega, v_par, v_perp, n_blades, p):
+    """A state-only first guess of v_i: classical uniform-inflow rotor theory.
+
+    C_T = (sigma a / 2) [theta_0 (1/3 + mu^2/2) + lambda/2] with lambda = (V_perp - v)/(Omega R),
+    solved with Glauert's momentum relation. Typically within a few percent of the BEMT value.
+    """
+    tip = p[P_TIP_RADIUS]
+    rho_area = p[P_RHO] * math.pi * tip * tip
+    tip_speed = abs(omega) * tip
+    if tip_speed < 1.0 or rho_area == 0.0:
+        return 0.0
+    solidity = n_blades * p[P_CHORD] / (math.pi * tip)
+    mu = v_par / tip_speed
+    k = 0.5 * rho_area * p[P_LIFT_SLOPE] * solidity * tip_speed * tip_speed
+    t_a = k * (p[P_PITCH] * (1.0 / 3.0 + 0.5 * mu * mu) + 0.5 * v_perp / tip_speed)
+    v = _momentum_root(t_a, -0.5 * k / tip_speed, 0.0, v_par, v_perp, rho_area)
+    return v if math.isfinite(v) else 0.0
+
+
+@njit(cache=True)
+def _shift_loads(dv, cos_theta, n_blades, n_el, sums, elem_f):
+    """Moves the loads of the last pass to v + dv to first order (w_z changes by -dv cos theta)."""
+    for n in range(n_blades):
+        dwz = -dv * cos_theta[n]
+        for j in range(4):
+            sums[n, j] += dwz * sums[n, 4 + j]
+        for e in range(n_el):
+            elem_f[n, e, 0] += dwz * elem_f[n, e, 2]
+            elem_f[n, e, 1] += dwz * elem_f[n, e, 3]
+
+
+@njit(cache=True)
+def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v_par, v_perp,
+                 p, sums, elem_f):
     """Uniform induced velocity v_i (m/s) and the number of element passes it took.
 
     g(v) = T_elements(v) - T_momentum(v) decreases through its root. Each pass linearises the
-    element thrust and solves the momentum relation exactly; iterates are kept inside the
-    bracket found so far (bisecting otherwise). The loads of the last pass, at the returned v_i,
-    are left in sums and elem_f. Returns a negative pass count if it did not converge.
+    element thrust and solves the momentum relation exactly (a Newton step on g); iterates stay
+    inside the bracket found so far (bisecting otherwise). Once a Newton step is below
+    INFLOW_LINEAR_STEP_M_S its remaining error is second order (~1e-8 m/s), so the loads of
+    that pass are carried to the new v_i to first order instead of paying for another pass.
+    The loads at v_i are left in sums[:, 0:4] and elem_f[:, :, 0:2]. Returns a negative pass
+    count if it did not converge.
     """
     rho_area = p[P_RHO] * math.pi * p[P_TIP_RADIUS] ** 2
+    n_el = elem_s.shape[0]
     lo, hi = -math.inf, math.inf
-    v = 0.0
+    v = v_seed
     for it in range(1, INFLOW_MAX_PASSES + 1):
         t, dt = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p,
                               sums, elem_f)
@@ -170,13 +214,14 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_par, v_
         else:
             hi = v
         v_new = _momentum_root(t, dt, v, v_par, v_perp, rho_area)
-        if not (lo <= v_new <= hi):
-            if math.isfinite(lo) and math.isfinite(hi):
-                v_new = 0.5 * (lo + hi)
-            else:
-                v_new = v + (1.0 + 2.0 * abs(v)) * (1.0 if g > 0.0 else -1.0)
-        if abs(v_new - v) < INFLOW_TOLERANCE_M_S * (1.0 + abs(v)):
-            return v, it
+        if lo <= v_new <= hi:
+            if abs(v_new - v) <= INFLOW_LINEAR_STEP_M_S:
+                _shift_loads(v_new - v, cos_theta, n_blades, n_el, sums, elem_f)
+                return v_new, it
+        elif math.isfinite(lo) and math.isfinite(hi):
+            v_new = 0.5 * (lo + hi)
+        else:
+            v_new = v + (1.0 + 2.0 * abs(v)) * (1.0 if g > 0.0 else -1.0)
         v = v_new
     return v, -INFLOW_MAX_PASSES
 
@@ -219,10 +264,11 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, p, hub_pos, spin, elem_s, elem_ds,
             w0y[n, e] = by - elem_s[e] * sy
             w0z[n, e] = bz - elem_s[e] * sz
 
-    sums = np.empty((n_blades, 4))
-    elem_f = np.empty((n_blades, n_el, 2))
-    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_par,
-                               v_perp, p, sums, elem_f)
+    sums = np.empty((n_blades, 8))
+    elem_f = np.empty((n_blades, n_el, 4))
+    v_seed = seed_inflow(qd[kp], v_par, v_perp, n_blades, p)
+    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed,
+                               v_par, v_perp, p, sums, elem_f)
     out[OUT_INFLOW_PASSES] += abs(passes)
 
     total_force = (0.0, 0.0, 0.0)

@@ -78,15 +78,13 @@ def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
     for step in range(n_steps):
         x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
                                  elem_ds, n_blades, free, out)
-        if status != 0:
-            evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
-                     free, xdot, out)
-            return x, t, step, DIV_MODEL, -1, float(status), status
         code, index, value = check_state(x_new, spin, n_blades, limits)
+        if code == DIV_NONE and status != 0:
+            code, index, value = DIV_MODEL, -1, float(status)
         if code != DIV_NONE:
             evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
                      free, xdot, out)
-            return x, t, step, code, index, value, 0
+            return x, t, step, code, index, value, status
         x = x_new
         t = t_start + (step + 1) * dt  # no accumulated rounding over long runs
     evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,

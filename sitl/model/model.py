@@ -130,6 +130,10 @@ class Model:
     # --- integration ----------------------------------------------------------------------
     def advance(self, x, t: float, dt: float, n_steps: int, u, wind) -> StepResult:
         """n_steps of compiled RK4 with constant u and wind; raises DivergenceError."""
+        x = _f64(x)
+        bad = np.flatnonzero(~np.isfinite(x))
+        if bad.size:
+            raise self._divergence(t, DIV_NON_FINITE, bad[0], x[bad[0]], 0, x)
         out = np.zeros(N_OUT)
         x_new, t_new, done, code, index, value, status = advance(
             _f64(x), float(t), float(dt), int(n_steps), _f64(u), _f64(wind), *self._args(),

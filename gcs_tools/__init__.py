@@ -1,0 +1,1 @@
+"""Ground-station tools: the `autogyro` command and what it drives."""

@@ -1,0 +1,41 @@
+"""`autogyro`: the one command users type. Each subcommand lives in the module that owns it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sitl import __version__
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="autogyro",
+        description="Software-in-the-loop simulator of a tethered quad-rotor autogyro "
+                    "(Noboni & Das, MECC 2026): 26 generalized coordinates, BEMT aerodynamics, "
+                    "elastic catenary tether.")
+    parser.add_argument("--version", action="version", version=f"autogyro-sitl {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    from sitl import bench
+    bench_parser = sub.add_parser(
+        "bench", help="time the model: us per derivative, us per step, real-time factor",
+        description="Times the compiled model on one core and prints its figures; the last line "
+                    "reads 'model real-time factor: N at dt = X ms'.")
+    bench.add_arguments(bench_parser)
+    bench_parser.set_defaults(run=bench.main)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:
+        print("autogyro: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

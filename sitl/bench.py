@@ -1,0 +1,117 @@
+"""`autogyro bench`: how fast the model runs, and the step-size study that chose its step.
+
+Timings come from compiled loops (no Python between evaluations), best of several repeats, on
+one core. The figures printed here are the ones quoted in the README and the issue notes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .model import layout
+from .model.derivative import evaluate
+from .model.model import Model
+from .model.packing import N_OUT, OUT_INFLOW_PASSES
+from .model.simulation import reference_solution, simulate
+from .model.states import representative_state
+
+DEFAULT_DT_S = 0.01  # chosen by the step-size study (docs/step_size.md)
+
+
+@njit(cache=True)
+def _evaluate_many(n, x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
+                   free):
+    xdot = np.empty(x.shape[0])
+    out = np.zeros(N_OUT)
+    passes = 0.0
+    for _ in range(n):
+        evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
+                 xdot, out)
+        passes += out[OUT_INFLOW_PASSES]
+    return passes / n
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    us_per_derivative: float
+    us_per_step: float
+    dt_s: float
+    inflow_passes: float
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.dt_s / (self.us_per_step * 1e-6)
+
+
+def _best_of(repeats: int, fun) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fun()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def run_benchmark(dt_s: float = DEFAULT_DT_S, sim_seconds: float = 20.0, repeats: int = 3,
+                  n_evaluations: int = 20000) -> BenchResult:
+    """Times f and the RK4 step on a flying state (after 2 s of flight, so the flaps move)."""
+    model = Model()
+    wind, u = model.default_wind, np.zeros(layout.N_ROTORS)
+    x = model.advance(representative_state(), 0.0, dt_s, int(2.0 / dt_s), u, wind).x
+    args = model._args()
+    passes = _evaluate_many(1, x, u, wind, *args)  # compile, or load from the cache
+    per_eval = _best_of(repeats, lambda: _evaluate_many(n_evaluations, x, u, wind, *args))
+    passes = _evaluate_many(100, x, u, wind, *args)
+    n_steps = int(round(sim_seconds / dt_s))
+    per_run = _best_of(repeats, lambda: model.advance(x, 0.0, dt_s, n_steps, u, wind))
+    return BenchResult(per_eval / n_evaluations * 1e6, per_run / n_steps * 1e6, dt_s, passes)
+
+
+def step_size_study(t_end_s: float = 10.0, steps_ms=(2.5, 5.0, 10.0, 20.0, 50.0, 100.0)) -> str:
+    """Markdown table: RK4 error after t_end against solve_ivp (DOP853, rtol = atol = 1e-11)."""
+    model = Model()
+    x0 = representative_state()
+    ref = reference_solution(model, x0, t_end_s, t_eval=[t_end_s], rtol=1e-11, atol=1e-11).x[-1]
+    rows = ["| dt (ms) | position (m) | attitude (deg) | flap (deg) | rotor speed (rad/s) |",
+            "|---|---|---|---|---|"]
+    for dt_ms in steps_ms:
+        dt = dt_ms / 1000.0
+        final = simulate(model, x0, t_end_s, dt, sample_every=int(round(t_end_s / dt))).x[-1]
+        err = np.abs(final - ref)
+        rows.append(f"| {dt_ms:g} | {err[layout.POSITION].max():.1e} "
+                    f"| {np.degrees(err[layout.ATTITUDE].max()):.1e} "
+                    f"| {np.degrees(err[layout.THETA.ravel()].max()):.1e} "
+                    f"| {err[layout.N_Q + layout.PSI].max():.1e} |")
+    return "\n".join(rows)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT_S * 1000.0, metavar="MS",
+                        help="integration step in milliseconds (default: %(default)g)")
+    parser.add_argument("--seconds", type=float, default=20.0,
+                        help="simulated seconds per timed run (default: %(default)g)")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="timed repeats; the best is reported (default: %(default)d)")
+    parser.add_argument("--step-study", action="store_true",
+                        help="also print the step-size study (error vs step against solve_ivp)")
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.dt <= 0 or args.seconds <= 0 or args.repeats < 1:
+        raise SystemExit("autogyro bench: --dt and --seconds must be > 0, --repeats >= 1")
+    if args.step_study:
+        print("Step-size study: RK4 state error after 10 s from a flying state, against "
+              "solve_ivp DOP853 (rtol = atol = 1e-11)")
+        print(step_size_study())
+        print()
+    result = run_benchmark(args.dt / 1000.0, args.seconds, args.repeats)
+    print(f"state derivative: {result.us_per_derivative:.1f} us per evaluation "
+          f"({result.inflow_passes:.1f} blade-element passes over the 4 rotors)")
+    print(f"RK4 step: {result.us_per_step:.1f} us per step (4 evaluations)")
+    print(f"model real-time factor: {result.real_time_factor:.0f} at dt = {args.dt:g} ms")
+    return 0
