@@ -6,6 +6,8 @@ import argparse
 import sys
 
 from sitl import __version__
+from sitl.model.model import DivergenceError
+from sitl.model.params import ParameterError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,6 +27,14 @@ def build_parser() -> argparse.ArgumentParser:
                     "reads 'model real-time factor: N at dt = X ms'.")
     bench.add_arguments(bench_parser)
     bench_parser.set_defaults(run=bench.main)
+
+    from sitl import params_cli
+    params_parser = sub.add_parser(
+        "params", help="list the model parameters, or validate a TOML parameter file",
+        description="Prints every parameter with its value, unit, allowed range and provenance "
+                    "(paper, assumed or calibrated). With FILE, validates it first.")
+    params_cli.add_arguments(params_parser)
+    params_parser.set_defaults(run=params_cli.main)
     return parser
 
 
@@ -32,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
+    except (ParameterError, DivergenceError) as err:
+        print(f"autogyro {args.command}: error: {err}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("autogyro: interrupted", file=sys.stderr)
         return 130

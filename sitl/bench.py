@@ -17,6 +17,7 @@ from .model import layout
 from .model.derivative import evaluate
 from .model.model import Model
 from .model.packing import N_OUT, OUT_INFLOW_PASSES
+from .model.params import VehicleParams, load_params
 from .model.simulation import reference_solution, simulate
 from .model.states import representative_state
 
@@ -58,11 +59,11 @@ def _best_of(repeats: int, fun) -> float:
 
 
 def run_benchmark(dt_s: float = DEFAULT_DT_S, sim_seconds: float = 20.0, repeats: int = 3,
-                  n_evaluations: int = 20000) -> BenchResult:
+                  n_evaluations: int = 20000, params: VehicleParams | None = None) -> BenchResult:
     """Times f and the RK4 step on a flying state (after 2 s of flight, so the flaps move)."""
-    model = Model()
+    model = Model(params)
     wind, u = model.default_wind, np.zeros(layout.N_ROTORS)
-    x = model.advance(representative_state(), 0.0, dt_s, int(2.0 / dt_s), u, wind).x
+    x = model.advance(representative_state(model.params), 0.0, dt_s, int(2.0 / dt_s), u, wind).x
     args = model._args()
     passes = _evaluate_many(1, x, u, wind, *args)  # compile, or load from the cache
     per_eval = _best_of(repeats, lambda: _evaluate_many(n_evaluations, x, u, wind, *args))
@@ -97,19 +98,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulated seconds per timed run (default: %(default)g)")
     parser.add_argument("--repeats", type=int, default=3,
                         help="timed repeats; the best is reported (default: %(default)d)")
+    parser.add_argument("--params", metavar="FILE", help="TOML parameter file (default: built-in)")
     parser.add_argument("--step-study", action="store_true",
                         help="also print the step-size study (error vs step against solve_ivp)")
 
 
 def main(args: argparse.Namespace) -> int:
     if args.dt <= 0 or args.seconds <= 0 or args.repeats < 1:
-        raise SystemExit("autogyro bench: --dt and --seconds must be > 0, --repeats >= 1")
+        raise SystemExit("autogyro bench: error: --dt and --seconds must be > 0, --repeats >= 1")
+    params = load_params(args.params) if args.params else None
     if args.step_study:
         print("Step-size study: RK4 state error after 10 s from a flying state, against "
               "solve_ivp DOP853 (rtol = atol = 1e-11)")
         print(step_size_study())
         print()
-    result = run_benchmark(args.dt / 1000.0, args.seconds, args.repeats)
+    result = run_benchmark(args.dt / 1000.0, args.seconds, args.repeats, params=params)
     print(f"state derivative: {result.us_per_derivative:.1f} us per evaluation "
           f"({result.inflow_passes:.1f} blade-element passes over the 4 rotors)")
     print(f"RK4 step: {result.us_per_step:.1f} us per step (4 evaluations)")
