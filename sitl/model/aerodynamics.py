@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kinematics import blade_axes, coordinate_index
+from .kinematics import axis, coordinate_index
 from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD1, P_CD2,
                       P_CHORD, P_CN_MAX, P_HUB_RADIUS, P_LIFT_SLOPE, P_PITCH, P_RHO, P_STALL,
                       P_STALL_WIDTH, P_TIP_RADIUS, R_AERO_POWER, R_HFORCE, R_INFLOW, R_MU,
@@ -227,7 +227,7 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
 
 
 @njit(cache=True)
-def rotor_aero(i, q, qd, wind, c_f, gax, w_f, p, hub_pos, spin, elem_s, elem_ds, n_blades,
+def rotor_aero(i, q, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_ds, n_blades,
                gen_force, out, elem_force):
     """Adds rotor i's aerodynamic generalized forces to gen_force; fills its outputs.
 
@@ -253,8 +253,9 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, p, hub_pos, spin, elem_s, elem_ds,
     cos_theta = np.empty(n_blades)
     for n in range(n_blades):
         kt = kp + 1 + n
-        e_a, y_a, e_b, z_b = blade_axes(c_f, q[kp] + n * 0.5 * math.pi, q[kt])
-        cos_theta[n] = math.cos(q[kt])
+        e_a, y_a, e_b, z_b = axis(axes, i, n, 0), axis(axes, i, n, 1), axis(axes, i, n, 2), \
+            axis(axes, i, n, 3)
+        cos_theta[n] = dot(z_b, z2)
         w_b = axpy(w_a, -qd[kt], y_a)
         base = sub(rel_hub, cross(w_a, scale(e_a, r_h)))  # air relative to the hinge
         spin_part = cross(w_b, e_b)  # element velocity = hinge velocity + s (w_b x e_b)
@@ -275,7 +276,7 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, p, hub_pos, spin, elem_s, elem_ds,
     shaft_torque = 0.0
     moment_sum = (0.0, 0.0, 0.0)
     for n in range(n_blades):
-        e_a, y_a, e_b, z_b = blade_axes(c_f, q[kp] + n * 0.5 * math.pi, q[kp + 1 + n])
+        e_a, y_a, z_b = axis(axes, i, n, 0), axis(axes, i, n, 1), axis(axes, i, n, 3)
         fy_sum, fz_sum, sfy_sum, sfz_sum = sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3]
         for e in range(n_el):
             for r in range(3):

@@ -14,8 +14,8 @@ import numpy as np
 from numba import njit
 
 from .aerodynamics import rotor_aero
-from .kinematics import coordinate_index, frame_angular
-from .mechanics import mass_and_bias
+from .kinematics import all_blade_axes, coordinate_index, frame_angular
+from .mechanics import mass_and_bias_at
 from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
                       OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
                       P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
@@ -52,6 +52,17 @@ def tether_force(q, p, gen_force, out):
 def generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                        q_aero, q_tether, q_brake, out, elem_force):
     """Fills the three parts of Q separately (each zeroed first) and the outputs; returns status."""
+    c_f, g_mat, w_f, al_f = frame_angular(x[:n_q], x[n_q:])
+    axes = all_blade_axes(c_f, x[:n_q], hub_pos.shape[0], n_blades)
+    return generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
+                                 c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out,
+                                 elem_force)
+
+
+@njit(cache=True)
+def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
+                          c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out, elem_force):
+    """generalized_forces with the frame kinematics and blade axes already computed."""
     q = x[:n_q]
     qd = x[n_q:]
     q_aero[:] = 0.0
@@ -59,14 +70,13 @@ def generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, 
     q_brake[:] = 0.0
     out[:] = 0.0
     status = STATUS_OK
-    c_f, g_mat, w_f, al_f = frame_angular(q, qd)
     for i in range(hub_pos.shape[0]):
         kp = coordinate_index(i, n_blades)
         q_brake[kp] = spin[i] * u[i]
         base = OUT_ROTOR + i * N_OUT_PER_ROTOR
         out[base + R_BRAKE_POWER] = -spin[i] * u[i] * qd[kp]
         if p[P_AERO_ON] != 0.0:
-            passes = rotor_aero(i, q, qd, wind, c_f, g_mat, w_f, p, hub_pos, spin, elem_s,
+            passes = rotor_aero(i, q, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
                                 elem_ds, n_blades, q_aero, out, elem_force[i])
             if passes < 0:
                 status = STATUS_INFLOW_NO_CONVERGENCE
@@ -123,9 +133,13 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
     q_tether = np.empty(n_q)
     q_brake = np.empty(n_q)
     elem_force = np.empty((hub_pos.shape[0], n_blades, elem_s.shape[0], 3))
-    mass_and_bias(q, qd, p, hub_pos, frame_inertia, n_blades, a_mat, b_vec)
-    status = generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
-                                q_aero, q_tether, q_brake, out, elem_force)
+    c_f, g_mat, w_f, al_f = frame_angular(q, qd)
+    axes = all_blade_axes(c_f, q, hub_pos.shape[0], n_blades)
+    mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, g_mat, w_f, al_f, axes,
+                     a_mat, b_vec)
+    status = generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
+                                   c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out,
+                                   elem_force)
     rhs = q_aero + q_tether + q_brake - b_vec
     for j in range(n_q):
         if free[j] == 0.0:

@@ -59,6 +59,42 @@ def blade_axes(c_f, azimuth, theta):
 
 
 @njit(cache=True)
+def all_blade_axes(c_f, q, n_rotors, n_blades):
+    """(n_rotors, n_blades, 4, 3): e_a, y_a, e_b, z_b of every blade (see blade_axes).
+
+    One sine and cosine per rotor azimuth: blade n sits a whole number of quarter turns on.
+    """
+    axes = np.empty((n_rotors, n_blades, 4, 3))
+    for i in range(n_rotors):
+        kp = coordinate_index(i, n_blades)
+        ca, sa = math.cos(q[kp]), math.sin(q[kp])
+        for n in range(n_blades):
+            turns = n % 4
+            if turns == 0:
+                c, s = ca, sa
+            elif turns == 1:
+                c, s = -sa, ca
+            elif turns == 2:
+                c, s = -ca, -sa
+            else:
+                c, s = sa, -ca
+            ct, st = math.cos(q[kp + 1 + n]), math.sin(q[kp + 1 + n])
+            for r in range(3):
+                e_a = c * c_f[0][r] + s * c_f[1][r]
+                axes[i, n, 0, r] = e_a
+                axes[i, n, 1, r] = -s * c_f[0][r] + c * c_f[1][r]
+                axes[i, n, 2, r] = ct * e_a + st * c_f[2][r]
+                axes[i, n, 3, r] = -st * e_a + ct * c_f[2][r]
+    return axes
+
+
+@njit(cache=True)
+def axis(axes, i, n, k):
+    """Axis k (0 e_a, 1 y_a, 2 e_b, 3 z_b) of blade n of rotor i, as a tuple."""
+    return (axes[i, n, k, 0], axes[i, n, k, 1], axes[i, n, k, 2])
+
+
+@njit(cache=True)
 def coordinate_index(rotor, n_blades):
     """Index of rotor `rotor`'s azimuth psi in q; its blades' flaps follow it."""
     return 6 + rotor * (1 + n_blades)

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .kinematics import blade_axes, coordinate_index, frame_angular
+from .kinematics import all_blade_axes, axis, blade_axes, coordinate_index, frame_angular
 from .packing import P_BLADE_MASS, P_FRAME_MASS, P_G, P_HUB_MASS, P_HUB_RADIUS, P_TIP_RADIUS
 from .vec3 import add, axpy, cross, dot, rows_times, rows_transpose_times, scale, sub
 
@@ -74,9 +74,18 @@ def _set_pair(a_mat, i, j, value):
 @njit(cache=True)
 def mass_and_bias(q, qd, p, hub_pos, frame_inertia, n_blades, a_mat, b_vec):
     """Fills A (n_q x n_q) and B (n_q) in place."""
+    c_f, gax, w_f, al_f = frame_angular(q, qd)
+    axes = all_blade_axes(c_f, q, hub_pos.shape[0], n_blades)
+    mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, al_f, axes,
+                     a_mat, b_vec)
+
+
+@njit(cache=True)
+def mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, al_f, axes,
+                     a_mat, b_vec):
+    """mass_and_bias with the frame kinematics and blade axes already computed."""
     a_mat[:, :] = 0.0
     g = p[P_G]
-    c_f, gax, w_f, al_f = frame_angular(q, qd)
     z2 = c_f[2]
     fi = frame_inertia
     i_body = ((fi[0, 0], fi[0, 1], fi[0, 2]), (fi[1, 0], fi[1, 1], fi[1, 2]),
@@ -121,7 +130,7 @@ def mass_and_bias(q, qd, p, hub_pos, frame_inertia, n_blades, a_mat, b_vec):
 
         for n in range(n_blades):
             kt = kp + 1 + n
-            e_a, y_a, e_b, z_b = blade_axes(c_f, q[kp] + n * 0.5 * math.pi, q[kt])
+            e_a, y_a, e_b = axis(axes, i, n, 0), axis(axes, i, n, 1), axis(axes, i, n, 2)
             rho2 = scale(e_a, r_h)
             rho3 = scale(e_b, 0.5 * blade_len)
             w_b = axpy(w_a, -qd[kt], y_a)
