@@ -7,9 +7,11 @@ import pytest
 
 from sitl.model import layout
 from sitl.model.aerodynamics import element_load, polar
+from sitl.model.kinematics import blade_axes, frame_rotation
 from sitl.model.model import Model
-from sitl.model.packing import N_OUT_PER_ROTOR, R_INFLOW, R_THRUST, R_TORQUE, pack
-from sitl.model.states import representative_state
+from sitl.model.packing import (N_OUT_PER_ROTOR, P_CHORD, P_HUB_RADIUS, P_RHO, R_INFLOW,
+                                R_THRUST, R_TORQUE, pack)
+from sitl.model.states import random_states, representative_state
 
 
 @pytest.fixture(scope="module")
@@ -19,14 +21,14 @@ def p(params):
 
 def test_polar_attached_range_is_the_naca0012_fit(p):
     for alpha in np.radians([-6.0, -1.0, 0.0, 2.0, 7.0]):
-        cl, cd, _, _ = polar(alpha, p)
+        cl, cd = polar(alpha, p)[:2]
         assert cl == pytest.approx(5.73 * alpha, abs=1e-12)
         assert cd == pytest.approx(0.0087 - 0.0216 * alpha + 0.400 * alpha**2, abs=1e-12)
 
 
 def test_polar_is_smooth_over_the_full_circle(p):
     alphas = np.linspace(-math.pi + 1e-9, math.pi, 20001)
-    values = np.array([polar(a, p) for a in alphas])
+    values = np.array([polar(a, p)[:4] for a in alphas])
     assert np.all(np.isfinite(values))
     # No step anywhere, stall and reverse flow included: every change between neighbouring
     # samples is explained by the slope (a jump of even 0.01 would show).
@@ -34,17 +36,17 @@ def test_polar_is_smooth_over_the_full_circle(p):
     jumps = np.abs(np.diff(values[:, :2], axis=0))
     slopes = np.maximum(np.abs(values[1:, 2:]), np.abs(values[:-1, 2:]))
     assert np.all(jumps <= 1.01 * slopes * step + 1e-9)
-    # The analytic slopes match finite differences everywhere.
-    h = 1e-7
+    # The analytic first and second slopes match finite differences everywhere.
+    h = 1e-6
     for a in np.linspace(-3.1, 3.1, 311):
         fd = (np.array(polar(a + h, p)) - np.array(polar(a - h, p))) / (2 * h)
-        np.testing.assert_allclose(polar(a, p)[2:], fd[:2], atol=2e-5)
+        np.testing.assert_allclose(polar(a, p)[2:], fd[:4], atol=2e-4)
 
 
 def test_flat_plate_past_stall_and_in_reverse_flow(p):
-    cl, cd, _, _ = polar(math.radians(90.0), p)
+    cl, cd = polar(math.radians(90.0), p)[:2]
     assert abs(cl) < 1e-9 and cd == pytest.approx(1.98 + 0.0087)
-    cl, cd, _, _ = polar(math.radians(179.0), p)
+    cl, cd = polar(math.radians(179.0), p)[:2]
     assert abs(cl) < 0.05 and cd < 0.05  # edge-on again, trailing edge first
 
 
@@ -52,16 +54,16 @@ def test_element_load_derivative_matches_finite_difference(p):
     for wy, wz in [(-40.0, 1.0), (-10.0, 3.0), (5.0, 1.0), (-3.0, -4.0)]:
         for sigma in (1.0, -1.0):
             k = 0.02
-            plus = np.array(element_load(sigma * wy, wz + 1e-6, sigma, k, p))
-            minus = np.array(element_load(sigma * wy, wz - 1e-6, sigma, k, p))
-            fd = (plus[:2] - minus[:2]) / 2e-6
+            plus = np.array(element_load(sigma * wy, wz + 1e-5, sigma, k, p))
+            minus = np.array(element_load(sigma * wy, wz - 1e-5, sigma, k, p))
+            fd = (plus[:4] - minus[:4]) / 2e-5
             np.testing.assert_allclose(element_load(sigma * wy, wz, sigma, k, p)[2:], fd,
-                                       rtol=1e-6)
+                                       rtol=1e-5, atol=1e-9)
 
 
 def test_mirrored_element_sees_the_same_airfoil(p):
-    fy, fz, _, _ = element_load(-40.0, 1.0, 1.0, 0.02, p)
-    fy_m, fz_m, _, _ = element_load(40.0, 1.0, -1.0, 0.02, p)
+    fy, fz = element_load(-40.0, 1.0, 1.0, 0.02, p)[:2]
+    fy_m, fz_m = element_load(40.0, 1.0, -1.0, 0.02, p)[:2]
     assert fz_m == pytest.approx(fz) and fy_m == pytest.approx(-fy)
     assert fz > 0.0  # upflow through a turning blade lifts it
 
@@ -80,6 +82,59 @@ def test_inflow_satisfies_glauert_momentum(model):
         momentum = 2 * rho_area * v_i * math.hypot(v_par, v_perp - v_i)
         assert thrust > 100.0 and v_i > 0.0
         assert thrust == pytest.approx(momentum, rel=1e-8)
+
+
+def _inflow_problem(model, x, rotor):
+    """The arrays rotor_aero hands to solve_inflow, rebuilt in Python for one rotor."""
+    k = model.packed
+    q, qd = x[: layout.N_Q], x[layout.N_Q:]
+    c_f = np.array(frame_rotation(*q[3:6]))
+    hub_v = np.cross(_omega_frame(q, qd), c_f.T @ k.hub_pos[rotor])
+    rel = model.default_wind - qd[:3] - hub_v
+    kp = layout.PSI[rotor]
+    w_a = _omega_frame(q, qd) + qd[kp] * c_f[2]
+    w0y, w0z, cos_t = np.zeros((4, 10)), np.zeros((4, 10)), np.zeros(4)
+    for n in range(4):
+        e_a, y_a, e_b, z_b = (np.array(v) for v in blade_axes(tuple(map(tuple, c_f)),
+                                                              q[kp] + n * math.pi / 2,
+                                                              q[kp + 1 + n]))
+        cos_t[n] = math.cos(q[kp + 1 + n])
+        w_b = w_a - qd[kp + 1 + n] * y_a
+        base = rel - np.cross(w_a, k.p[P_HUB_RADIUS] * e_a)
+        for e, s in enumerate(k.elem_s):
+            w0 = base - s * np.cross(w_b, e_b)
+            w0y[n, e], w0z[n, e] = w0 @ y_a, w0 @ z_b
+    v_perp = rel @ c_f[2]
+    v_par = np.linalg.norm(rel - v_perp * c_f[2])
+    k_elem = 0.5 * k.p[P_RHO] * k.p[P_CHORD] * k.elem_ds
+    return w0y, w0z, cos_t, k.spin[rotor], k_elem, k.elem_s, v_par, v_perp, k.p
+
+
+def _omega_frame(q, qd):
+    c_f = np.array(frame_rotation(*q[3:6]))
+    y1 = np.array([-math.sin(q[5]), math.cos(q[5]), 0.0])
+    return qd[3] * c_f[0] + qd[4] * y1 + qd[5] * np.array([0.0, 0.0, 1.0])
+
+
+def test_one_pass_inflow_equals_the_fully_converged_one(model, rng):
+    """The Taylor-shifted loads of a single pass match loads iterated to machine precision."""
+    from sitl.model.aerodynamics import seed_inflow, solve_inflow
+
+    for x in random_states(rng, 6, angle_rad=0.15, rate_rad_s=0.2):
+        x[layout.POSITION] = [800.0, 0.0, 400.0]
+        for rotor in range(4):
+            w0y, w0z, ct, sigma, k_elem, s, v_par, v_perp, p = _inflow_problem(model, x, rotor)
+            seed = seed_inflow(x[layout.N_Q + layout.PSI[rotor]], v_par, v_perp, 4, p)
+            results = []
+            for taylor_step in (0.01, 1e-12):
+                sums, elem_f = np.empty((4, 12)), np.empty((4, 10, 6))
+                v, passes = solve_inflow(w0y, w0z, ct, sigma, k_elem, s, 4, seed, v_par,
+                                         v_perp, p, sums, elem_f, taylor_step)
+                results.append((v, passes, sums[:, :4].copy()))
+            (v1, passes1, loads1), (v2, passes2, loads2) = results
+            assert passes2 > passes1 >= 1
+            assert v1 == pytest.approx(v2, abs=1e-8)
+            assert np.abs(loads1 - loads2).max() <= 1e-7 * np.abs(loads2).max()
 
 
 def _held_frame_model(params):

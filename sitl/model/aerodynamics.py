@@ -25,101 +25,125 @@ from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD
                       R_OMEGA, R_THRUST, R_TORQUE)
 from .vec3 import add, axpy, cross, dot, rows_transpose_times, scale, sub
 
-INFLOW_LINEAR_STEP_M_S = 1e-3  # see solve_inflow
+INFLOW_TAYLOR_STEP_M_S = 0.01  # see solve_inflow
 INFLOW_MAX_PASSES = 40
 
 
 @njit(cache=True)
 def polar(alpha, p):
-    """(C_l, C_d, dC_l/dalpha, dC_d/dalpha) of the section at alpha in (-pi, pi] [assumed].
+    """(C_l, C_d, dC_l/dalpha, dC_d/dalpha, d2C_l/dalpha2, d2C_d/dalpha2) at alpha in (-pi, pi].
 
-    Attached flow (NACA 0012): C_l = a alpha, C_d = c0 + c1 alpha + c2 alpha^2. Past stall a flat
-    plate: C_N = C_N,max sin(alpha), C_l = C_N cos(alpha), C_d = c0 + C_N sin(alpha). A C^2
-    smootherstep in |alpha| over stall +- 2 widths blends the two, so the polar is smooth.
+    Attached flow (NACA 0012) [assumed]: C_l = a alpha, C_d = c0 + c1 alpha + c2 alpha^2. Past
+    stall a flat plate: C_N = C_N,max sin(alpha), C_l = C_N cos(alpha), C_d = c0 + C_N sin(alpha).
+    A C^2 smootherstep in |alpha| over stall +- 2 widths blends the two, so the polar is smooth.
     """
     a = p[P_LIFT_SLOPE]
-    cl_att = a * alpha
-    cd_att = p[P_CD0] + p[P_CD1] * alpha + p[P_CD2] * alpha * alpha
-    dcl_att = a
-    dcd_att = p[P_CD1] + 2.0 * p[P_CD2] * alpha
+    cl_a = a * alpha
+    cd_a = p[P_CD0] + p[P_CD1] * alpha + p[P_CD2] * alpha * alpha
+    dcl_a = a
+    dcd_a = p[P_CD1] + 2.0 * p[P_CD2] * alpha
+    d2cd_a = 2.0 * p[P_CD2]
     half = 2.0 * p[P_STALL_WIDTH]
     x = (abs(alpha) - (p[P_STALL] - half)) / (2.0 * half)
     if x <= 0.0:
-        return cl_att, cd_att, dcl_att, dcd_att
-    sa, ca = math.sin(alpha), math.cos(alpha)
-    cn = p[P_CN_MAX] * sa
-    cl_fp = cn * ca
-    cd_fp = p[P_CD0] + cn * sa
-    dcl_fp = p[P_CN_MAX] * (ca * ca - sa * sa)
-    dcd_fp = 2.0 * p[P_CN_MAX] * sa * ca
+        return cl_a, cd_a, dcl_a, dcd_a, 0.0, d2cd_a
+    cn = p[P_CN_MAX]
+    s2, c2 = math.sin(2.0 * alpha), math.cos(2.0 * alpha)
+    cl_f = 0.5 * cn * s2
+    cd_f = p[P_CD0] + 0.5 * cn * (1.0 - c2)
+    dcl_f = cn * c2
+    dcd_f = cn * s2
+    d2cl_f = -2.0 * cn * s2
+    d2cd_f = 2.0 * cn * c2
     if x >= 1.0:
-        return cl_fp, cd_fp, dcl_fp, dcd_fp
-    s = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))  # weight of the flat plate
-    ds = 30.0 * x * x * (1.0 - x) * (1.0 - x) / (2.0 * half) * (1.0 if alpha >= 0.0 else -1.0)
-    cl = cl_att + s * (cl_fp - cl_att)
-    cd = cd_att + s * (cd_fp - cd_att)
-    dcl = dcl_att + s * (dcl_fp - dcl_att) + ds * (cl_fp - cl_att)
-    dcd = dcd_att + s * (dcd_fp - dcd_att) + ds * (cd_fp - cd_att)
-    return cl, cd, dcl, dcd
+        return cl_f, cd_f, dcl_f, dcd_f, d2cl_f, d2cd_f
+    scale_x = 1.0 / (2.0 * half)
+    w = x * x * x * (10.0 + x * (-15.0 + 6.0 * x))  # weight of the flat plate
+    dw = 30.0 * x * x * (1.0 - x) * (1.0 - x) * scale_x * (1.0 if alpha >= 0.0 else -1.0)
+    d2w = 60.0 * x * (1.0 - x) * (1.0 - 2.0 * x) * scale_x * scale_x
+    cl = cl_a + w * (cl_f - cl_a)
+    cd = cd_a + w * (cd_f - cd_a)
+    dcl = dcl_a + w * (dcl_f - dcl_a) + dw * (cl_f - cl_a)
+    dcd = dcd_a + w * (dcd_f - dcd_a) + dw * (cd_f - cd_a)
+    d2cl = w * d2cl_f + 2.0 * dw * (dcl_f - dcl_a) + d2w * (cl_f - cl_a)
+    d2cd = d2cd_a + w * (d2cd_f - d2cd_a) + 2.0 * dw * (dcd_f - dcd_a) + d2w * (cd_f - cd_a)
+    return cl, cd, dcl, dcd, d2cl, d2cd
 
 
 @njit(cache=True, fastmath=True)
 def element_load(wy, wz, sigma, k_elem, p):
-    """(F_y, F_z, dF_y/dw_z, dF_z/dw_z) on one element in blade axes; k_elem = rho c ds / 2.
+    """(F_y, F_z, dF_y, dF_z, d2F_y, d2F_z) on one element in blade axes, derivatives in w_z.
 
-    wy, wz: air velocity relative to the element on y_b, z_b (before mirroring).
+    wy, wz: air velocity relative to the element on y_b, z_b (before mirroring);
+    k_elem = rho c ds / 2. Lift is normal to (wy, wz), drag along it.
     """
-    wy_m = sigma * wy
-    u2 = wy_m * wy_m + wz * wz
+    y = sigma * wy
+    u2 = y * y + wz * wz
     if u2 == 0.0:
-        return 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     u = math.sqrt(u2)
-    u_t = -wy_m
+    u_t = -y
     alpha = math.atan2(wz, u_t) + p[P_PITCH]
     if alpha > math.pi:
         alpha -= 2.0 * math.pi
     elif alpha <= -math.pi:
         alpha += 2.0 * math.pi
-    cl, cd, dcl, dcd = polar(alpha, p)
-    normal = cd * wz - cl * wy_m
-    chordwise = cl * wz + cd * wy_m
+    cl, cd, dcl, dcd, d2cl, d2cd = polar(alpha, p)
+    # Derivatives along w_z of u, phi and the coefficients.
+    inv_u2 = 1.0 / u2
+    du = wz / u
+    d2u = y * y / (u * u2)
+    dphi = u_t * inv_u2
+    d2phi = -2.0 * u_t * wz * inv_u2 * inv_u2
+    cl1, cd1 = dcl * dphi, dcd * dphi
+    cl2 = d2cl * dphi * dphi + dcl * d2phi
+    cd2 = d2cd * dphi * dphi + dcd * d2phi
+    normal = cd * wz - cl * y
+    normal1 = cd1 * wz + cd - cl1 * y
+    normal2 = cd2 * wz + 2.0 * cd1 - cl2 * y
+    chord = cl * wz + cd * y
+    chord1 = cl1 * wz + cl + cd1 * y
+    chord2 = cl2 * wz + 2.0 * cl1 + cd2 * y
+    ks = sigma * k_elem
     fz = k_elem * u * normal
-    fy = sigma * k_elem * u * chordwise
-    dfz = k_elem * ((wz * normal + u_t * (dcd * wz - dcl * wy_m)) / u + u * cd)
-    dfy = sigma * k_elem * ((wz * chordwise + u_t * (dcl * wz + dcd * wy_m)) / u + u * cl)
-    return fy, fz, dfy, dfz
+    fy = ks * u * chord
+    dfz = k_elem * (du * normal + u * normal1)
+    dfy = ks * (du * chord + u * chord1)
+    d2fz = k_elem * (d2u * normal + 2.0 * du * normal1 + u * normal2)
+    d2fy = ks * (d2u * chord + 2.0 * du * chord1 + u * chord2)
+    return fy, fz, dfy, dfz, d2fy, d2fz
 
 
 @njit(cache=True)
 def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, sums, elem_f):
-    """Loads at inflow v: returns (thrust along z2, its derivative in v).
+    """Loads at inflow v and their first two derivatives in v.
 
-    Fills sums[n, 0:4] = (sum F_y, sum F_z, sum s F_y, sum s F_z) per blade and sums[n, 4:8]
-    their derivatives in w_z, and elem_f[n, e] = (F_y, F_z, dF_y/dw_z, dF_z/dw_z), so the pass
-    that converges the inflow also delivers the loads.
+    Returns (T, dT/dv, d2T/dv2) of the thrust along z2. Fills sums[n, 0:12]: for each of
+    (sum F_y, sum F_z, sum s F_y, sum s F_z) its value, then its first, then its second
+    derivative in w_z; elem_f[n, e, 0:6] holds (F_y, F_z) and their derivatives per element.
+    The pass that converges the inflow thus also delivers the loads.
     """
-    t = 0.0
-    dt = 0.0
+    t = dt = d2t = 0.0
+    n_el = elem_s.shape[0]
     for n in range(n_blades):
         ct = cos_theta[n]
-        f0 = f1 = f2 = f3 = d0 = d1 = d2 = d3 = 0.0
-        for e in range(elem_s.shape[0]):
-            fy, fz, dfy, dfz = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], p)
-            elem_f[n, e, 0], elem_f[n, e, 1], elem_f[n, e, 2], elem_f[n, e, 3] = fy, fz, dfy, dfz
+        acc = sums[n]
+        acc[:] = 0.0
+        for e in range(n_el):
+            f = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], p)
             s = elem_s[e]
-            f0 += fy
-            f1 += fz
-            f2 += s * fy
-            f3 += s * fz
-            d0 += dfy
-            d1 += dfz
-            d2 += s * dfy
-            d3 += s * dfz
-        sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3] = f0, f1, f2, f3
-        sums[n, 4], sums[n, 5], sums[n, 6], sums[n, 7] = d0, d1, d2, d3
-        t += f1 * ct
-        dt -= d1 * ct * ct
-    return t, dt
+            for order in range(3):
+                fy, fz = f[2 * order], f[2 * order + 1]
+                elem_f[n, e, 2 * order] = fy
+                elem_f[n, e, 2 * order + 1] = fz
+                acc[4 * order] += fy
+                acc[4 * order + 1] += fz
+                acc[4 * order + 2] += s * fy
+                acc[4 * order + 3] += s * fz
+        t += acc[1] * ct
+        dt -= acc[5] * ct * ct
+        d2t += acc[9] * ct * ct * ct
+    return t, dt, d2t
 
 
 @njit(cache=True)
@@ -132,23 +156,24 @@ def _momentum_thrust(v, v_par, v_perp, rho_area):
 
 
 @njit(cache=True)
-def _momentum_root(t0, dt0, v0, v_par, v_perp, rho_area):
-    """Root of t0 + dt0 (v - v0) = T_momentum(v): the element thrust linearised at v0.
+def _momentum_root(t0, dt0, d2t0, v0, v_par, v_perp, rho_area):
+    """Root v of t0 + dt0 (v - v0) + d2t0 (v - v0)^2 / 2 = T_momentum(v), by Newton from v0.
 
-    Solving the cheap momentum side exactly leaves only the element side's curvature to the
-    outer iteration, which saves one pass over the blade elements per rotor.
+    The element thrust enters as its Taylor model at v0; the cheap momentum side is exact.
+    Returns NaN if the model has no decreasing root near v0.
     """
     v = v0
     for _ in range(30):
+        dv = v - v0
         tm, dtm = _momentum_thrust(v, v_par, v_perp, rho_area)
-        h = t0 + dt0 * (v - v0) - tm
-        dh = dt0 - dtm
+        h = t0 + dv * (dt0 + 0.5 * d2t0 * dv) - tm
+        dh = dt0 + d2t0 * dv - dtm
         if not dh < 0.0:
             return math.nan
         step = h / dh
         v -= step
-        if abs(step) < 1e-14 * (1.0 + abs(v)):
-            break
+        if abs(step) < 1e-13 * (1.0 + abs(v)):
+            return v
     return v
 
 
@@ -168,42 +193,44 @@ def seed_inflow(omega, v_par, v_perp, n_blades, p):
     mu = v_par / tip_speed
     k = 0.5 * rho_area * p[P_LIFT_SLOPE] * solidity * tip_speed * tip_speed
     t_a = k * (p[P_PITCH] * (1.0 / 3.0 + 0.5 * mu * mu) + 0.5 * v_perp / tip_speed)
-    v = _momentum_root(t_a, -0.5 * k / tip_speed, 0.0, v_par, v_perp, rho_area)
+    v = _momentum_root(t_a, -0.5 * k / tip_speed, 0.0, 0.0, v_par, v_perp, rho_area)
     return v if math.isfinite(v) else 0.0
 
 
 @njit(cache=True)
 def _shift_loads(dv, cos_theta, n_blades, n_el, sums, elem_f):
-    """Moves the loads of the last pass to v + dv to first order (w_z changes by -dv cos theta)."""
+    """Carries the last pass's loads to v + dv by their second-order Taylor series."""
     for n in range(n_blades):
         dwz = -dv * cos_theta[n]
+        half_sq = 0.5 * dwz * dwz
         for j in range(4):
-            sums[n, j] += dwz * sums[n, 4 + j]
+            sums[n, j] += dwz * sums[n, 4 + j] + half_sq * sums[n, 8 + j]
         for e in range(n_el):
-            elem_f[n, e, 0] += dwz * elem_f[n, e, 2]
-            elem_f[n, e, 1] += dwz * elem_f[n, e, 3]
+            for j in range(2):
+                elem_f[n, e, j] += dwz * elem_f[n, e, 2 + j] + half_sq * elem_f[n, e, 4 + j]
 
 
 @njit(cache=True)
 def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v_par, v_perp,
-                 p, sums, elem_f):
+                 p, sums, elem_f, taylor_step):
     """Uniform induced velocity v_i (m/s) and the number of element passes it took.
 
-    g(v) = T_elements(v) - T_momentum(v) decreases through its root. Each pass linearises the
-    element thrust and solves the momentum relation exactly (a Newton step on g); iterates stay
-    inside the bracket found so far (bisecting otherwise). Once a Newton step is below
-    INFLOW_LINEAR_STEP_M_S its remaining error is second order (~1e-8 m/s), so the loads of
-    that pass are carried to the new v_i to first order instead of paying for another pass.
-    The loads at v_i are left in sums[:, 0:4] and elem_f[:, :, 0:2]. Returns a negative pass
-    count if it did not converge.
+    g(v) = T_elements(v) - T_momentum(v) decreases through its root. A pass gives the element
+    thrust and its first two derivatives in v; the momentum relation is then solved exactly
+    against that quadratic model. When the resulting step is below `taylor_step` the loads of
+    the pass are carried to the root by their own second-order Taylor series: the error is third
+    order, (step / element speed)^3 relative, below 1e-9 for the default 0.01 m/s, and one pass
+    per rotor usually suffices from the state-only seed. Otherwise the step is taken (kept inside
+    the bracket found so far, bisecting when it would leave it) and another pass made. Returns a
+    negative pass count if it did not converge.
     """
     rho_area = p[P_RHO] * math.pi * p[P_TIP_RADIUS] ** 2
     n_el = elem_s.shape[0]
     lo, hi = -math.inf, math.inf
     v = v_seed
     for it in range(1, INFLOW_MAX_PASSES + 1):
-        t, dt = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p,
-                              sums, elem_f)
+        t, dt, d2t = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p,
+                                   sums, elem_f)
         if rho_area == 0.0:
             return 0.0, it
         g = t - _momentum_thrust(v, v_par, v_perp, rho_area)[0]
@@ -213,9 +240,9 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
             lo = v
         else:
             hi = v
-        v_new = _momentum_root(t, dt, v, v_par, v_perp, rho_area)
+        v_new = _momentum_root(t, dt, d2t, v, v_par, v_perp, rho_area)
         if lo <= v_new <= hi:
-            if abs(v_new - v) <= INFLOW_LINEAR_STEP_M_S:
+            if abs(v_new - v) <= taylor_step:
                 _shift_loads(v_new - v, cos_theta, n_blades, n_el, sums, elem_f)
                 return v_new, it
         elif math.isfinite(lo) and math.isfinite(hi):
@@ -265,11 +292,11 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, el
             w0y[n, e] = by - elem_s[e] * sy
             w0z[n, e] = bz - elem_s[e] * sz
 
-    sums = np.empty((n_blades, 8))
-    elem_f = np.empty((n_blades, n_el, 4))
+    sums = np.empty((n_blades, 12))
+    elem_f = np.empty((n_blades, n_el, 6))
     v_seed = seed_inflow(qd[kp], v_par, v_perp, n_blades, p)
     v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed,
-                               v_par, v_perp, p, sums, elem_f)
+                               v_par, v_perp, p, sums, elem_f, INFLOW_TAYLOR_STEP_M_S)
     out[OUT_INFLOW_PASSES] += abs(passes)
 
     total_force = (0.0, 0.0, 0.0)
