@@ -117,3 +117,20 @@ def test_tether_force_acts_at_c(model):
     tether = model.generalized_forces(x, np.zeros(4), np.zeros(3))["tether"]
     assert tether[0] < 0.0 and tether[2] < 0.0 and tether[1] == 0.0
     assert np.all(tether[3:] == 0.0)
+
+
+def test_block_arrow_solve_matches_dense_solve(free_model, rng):
+    from sitl.model.derivative import arrow_solve
+
+    for x in random_states(rng, 10, angle_rad=1.0):
+        a_mat = free_model.mass_matrix(x[: layout.N_Q])
+        rhs = rng.normal(size=layout.N_Q)
+        y = rhs.copy()
+        assert arrow_solve(a_mat.copy(), y, layout.N_ROTORS, layout.BLADES_PER_ROTOR)
+        np.testing.assert_allclose(y, np.linalg.solve(a_mat, rhs), rtol=1e-9, atol=1e-12)
+    # Outside its block structure only the frame and its own rotor may couple.
+    a_mat = free_model.mass_matrix(random_states(rng, 1)[0][: layout.N_Q])
+    a_block = a_mat[layout.psi_index(0):layout.psi_index(1), layout.psi_index(1):]
+    assert np.all(a_block == 0.0)
+    indefinite = -np.eye(layout.N_Q)
+    assert not arrow_solve(indefinite, np.ones(layout.N_Q), 4, 4)

@@ -120,9 +120,11 @@ def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, su
 
     Returns (T, dT/dv, d2T/dv2) of the thrust along z2. Fills sums[n, 0:12]: for each of
     (sum F_y, sum F_z, sum s F_y, sum s F_z) its value, then its first, then its second
-    derivative in w_z; elem_f[n, e, 0:6] holds (F_y, F_z) and their derivatives per element.
+    derivative in w_z; elem_f[n, e, 0:6] holds (F_y, F_z) and their derivatives per element
+    unless elem_f has no element axis (shape (n_blades, 0, 6)): the hot path needs only sums.
     The pass that converges the inflow thus also delivers the loads.
     """
+    keep = elem_f.shape[1] > 0
     t = dt = d2t = 0.0
     n_el = elem_s.shape[0]
     for n in range(n_blades):
@@ -134,8 +136,9 @@ def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, su
             s = elem_s[e]
             for order in range(3):
                 fy, fz = f[2 * order], f[2 * order + 1]
-                elem_f[n, e, 2 * order] = fy
-                elem_f[n, e, 2 * order + 1] = fz
+                if keep:
+                    elem_f[n, e, 2 * order] = fy
+                    elem_f[n, e, 2 * order + 1] = fz
                 acc[4 * order] += fy
                 acc[4 * order + 1] += fz
                 acc[4 * order + 2] += s * fy
@@ -205,7 +208,7 @@ def _shift_loads(dv, cos_theta, n_blades, n_el, sums, elem_f):
         half_sq = 0.5 * dwz * dwz
         for j in range(4):
             sums[n, j] += dwz * sums[n, 4 + j] + half_sq * sums[n, 8 + j]
-        for e in range(n_el):
+        for e in range(elem_f.shape[1]):
             for j in range(2):
                 elem_f[n, e, j] += dwz * elem_f[n, e, 2 + j] + half_sq * elem_f[n, e, 4 + j]
 
@@ -258,7 +261,8 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, el
                gen_force, out, elem_force):
     """Adds rotor i's aerodynamic generalized forces to gen_force; fills its outputs.
 
-    elem_force (n_blades, n_el, 3) receives the inertial force on every element. Loads are
+    elem_force (n_blades, n_el, 3) receives the inertial force on every element (pass an empty
+    element axis to skip that work). Loads are
     summed per blade (force and moment about the hinge) before projection, which is exact.
     """
     kp = coordinate_index(i, n_blades)
@@ -293,7 +297,7 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, el
             w0z[n, e] = bz - elem_s[e] * sz
 
     sums = np.empty((n_blades, 12))
-    elem_f = np.empty((n_blades, n_el, 6))
+    elem_f = np.empty((n_blades, elem_force.shape[1], 6))
     v_seed = seed_inflow(qd[kp], v_par, v_perp, n_blades, p)
     v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed,
                                v_par, v_perp, p, sums, elem_f, INFLOW_TAYLOR_STEP_M_S)
@@ -305,7 +309,7 @@ def rotor_aero(i, q, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, el
     for n in range(n_blades):
         e_a, y_a, z_b = axis(axes, i, n, 0), axis(axes, i, n, 1), axis(axes, i, n, 3)
         fy_sum, fz_sum, sfy_sum, sfz_sum = sums[n, 0], sums[n, 1], sums[n, 2], sums[n, 3]
-        for e in range(n_el):
+        for e in range(elem_force.shape[1]):
             for r in range(3):
                 elem_force[n, e, r] = elem_f[n, e, 0] * y_a[r] + elem_f[n, e, 1] * z_b[r]
         force = axpy(scale(y_a, fy_sum), fz_sum, z_b)

@@ -91,32 +91,94 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
 
 
 @njit(cache=True)
-def cholesky_solve(a_mat, rhs):
-    """Solves a_mat y = rhs for symmetric positive definite a_mat (overwritten); False if not SPD."""
-    n = rhs.shape[0]
+def _cholesky(m):
+    """In-place lower Cholesky factor of the SPD matrix m; False if m is not SPD."""
+    n = m.shape[0]
     for j in range(n):
-        s = a_mat[j, j]
+        s = m[j, j]
         for k in range(j):
-            s -= a_mat[j, k] * a_mat[j, k]
+            s -= m[j, k] * m[j, k]
         if not s > 0.0:
             return False
         d = math.sqrt(s)
-        a_mat[j, j] = d
+        m[j, j] = d
         for i in range(j + 1, n):
-            s = a_mat[i, j]
+            s = m[i, j]
             for k in range(j):
-                s -= a_mat[i, k] * a_mat[j, k]
-            a_mat[i, j] = s / d
+                s -= m[i, k] * m[j, k]
+            m[i, j] = s / d
+    return True
+
+
+@njit(cache=True)
+def _cholesky_solve_in_place(factor, b):
+    """b <- (L L^T)^-1 b for the lower Cholesky factor L."""
+    n = factor.shape[0]
     for i in range(n):
-        s = rhs[i]
+        s = b[i]
         for k in range(i):
-            s -= a_mat[i, k] * rhs[k]
-        rhs[i] = s / a_mat[i, i]
+            s -= factor[i, k] * b[k]
+        b[i] = s / factor[i, i]
     for i in range(n - 1, -1, -1):
-        s = rhs[i]
+        s = b[i]
         for k in range(i + 1, n):
-            s -= a_mat[k, i] * rhs[k]
-        rhs[i] = s / a_mat[i, i]
+            s -= factor[k, i] * b[k]
+        b[i] = s / factor[i, i]
+
+
+@njit(cache=True)
+def _eliminate(a_mat, rhs, pivot, cols, n_cols):
+    """Gaussian elimination of coordinate `pivot` into cols[:n_cols] (a symmetric update)."""
+    d = a_mat[pivot, pivot]
+    for x in range(n_cols):
+        ca = cols[x]
+        factor = a_mat[pivot, ca] / d
+        if factor == 0.0:
+            continue
+        rhs[ca] -= factor * rhs[pivot]
+        for y in range(n_cols):
+            a_mat[ca, cols[y]] -= factor * a_mat[pivot, cols[y]]
+
+
+@njit(cache=True)
+def arrow_solve(a_mat, rhs, n_rotors, n_blades):
+    """Solves A y = rhs in place (rhs <- y, A overwritten) for the model's block-arrow A.
+
+    A flap couples only to its rotor's psi and the frame; a psi only to its flaps and the frame.
+    So the flaps are eliminated first (each a scalar pivot updating psi and frame), then each
+    psi, leaving a 6 x 6 frame system: no fill-in, about a fifth of a dense Cholesky's work.
+    Returns False if A is not positive definite.
+    """
+    nr = 1 + n_blades
+    cols = np.empty(7, dtype=np.int64)
+    for c in range(6):
+        cols[c] = c
+    for i in range(n_rotors):
+        kp = 6 + i * nr
+        cols[6] = kp
+        for n in range(n_blades):
+            if not a_mat[kp + 1 + n, kp + 1 + n] > 0.0:
+                return False
+            _eliminate(a_mat, rhs, kp + 1 + n, cols, 7)
+        if not a_mat[kp, kp] > 0.0:
+            return False
+        _eliminate(a_mat, rhs, kp, cols, 6)
+    frame = a_mat[:6, :6]
+    if not _cholesky(frame):
+        return False
+    _cholesky_solve_in_place(frame, rhs[:6])
+    for i in range(n_rotors):
+        kp = 6 + i * nr
+        s = rhs[kp]
+        for c in range(6):
+            s -= a_mat[kp, c] * rhs[c]
+        rhs[kp] = s / a_mat[kp, kp]
+        for n in range(n_blades):
+            kt = kp + 1 + n
+            s = rhs[kt] - a_mat[kt, kp] * rhs[kp]
+            for c in range(6):
+                s -= a_mat[kt, c] * rhs[c]
+            rhs[kt] = s / a_mat[kt, kt]
     return True
 
 
@@ -132,7 +194,7 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
     q_aero = np.empty(n_q)
     q_tether = np.empty(n_q)
     q_brake = np.empty(n_q)
-    elem_force = np.empty((hub_pos.shape[0], n_blades, elem_s.shape[0], 3))
+    elem_force = np.empty((hub_pos.shape[0], n_blades, 0, 3))  # element detail not wanted
     c_f, g_mat, w_f, al_f = frame_angular(q, qd)
     axes = all_blade_axes(c_f, q, hub_pos.shape[0], n_blades)
     mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, g_mat, w_f, al_f, axes,
@@ -147,7 +209,7 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
             a_mat[:, j] = 0.0
             a_mat[j, j] = 1.0
             rhs[j] = 0.0
-    if not cholesky_solve(a_mat, rhs):
+    if not arrow_solve(a_mat, rhs, hub_pos.shape[0], n_blades):
         status = STATUS_SINGULAR_MASS_MATRIX
         out[OUT_STATUS] = status
     for j in range(n_q):
