@@ -8,6 +8,8 @@ import sys
 from sitl import __version__
 from sitl.model.model import DivergenceError
 from sitl.model.params import ParameterError
+from sitl.model.trim import TrimError
+from gcs_tools.scenario import ScenarioError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,6 +30,16 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_arguments(bench_parser)
     bench_parser.set_defaults(run=bench.main)
 
+    from gcs_tools import run_cli
+    run_parser = sub.add_parser(
+        "run", help="fly a scenario and write its time series, figures and summary.json",
+        description="Flies a scenario file (trim at its initial pitch reference, then its "
+                    "timeline of actions), writes timeseries.npz, the paper's figures and "
+                    "summary.json with every check's result into DIR. Exits 1 when a check "
+                    "fails or the run diverges, 2 on a bad scenario file.")
+    run_cli.add_arguments(run_parser)
+    run_parser.set_defaults(run=run_cli.main)
+
     from sitl import params_cli
     params_parser = sub.add_parser(
         "params", help="list the model parameters, or validate a TOML parameter file",
@@ -42,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ParameterError, DivergenceError) as err:
+    except (ParameterError, DivergenceError, ScenarioError, TrimError) as err:
         print(f"autogyro {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,0 +1,123 @@
+"""The offline runner: model and controller in one process, the controller fed the true attitude.
+
+The same scenario later drives the full MAVLink chain; offline it is the reference that the
+chain must reproduce. Everything is deterministic: no clocks, no random sources in the loop.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from flight_controller.attitude import AttitudeGains, Integrators, control
+from sitl.model import layout
+from sitl.model.model import DivergenceError, Model
+from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, R_MU, R_OMEGA,
+                                R_THRUST, wind_vector)
+from sitl.model.trim import Trim, trim
+
+from .scenario import Scenario
+
+ROTORS = layout.ROTOR_NAMES
+SIGNALS = (("t_s", "beta_deg", "beta_ref_deg", "beta_error_deg", "xi_deg", "chi_deg",
+            "x_c_m", "y_c_m", "z_c_m")
+           + tuple(f"u{i + 1}_nm" for i in range(4))
+           + tuple(f"omega_{r}_rad_s" for r in ROTORS)
+           + tuple(f"thrust_{r}_n" for r in ROTORS)
+           + tuple(f"mu_{r}" for r in ROTORS)
+           + ("tension_n", "wind_speed_m_per_s"))
+
+
+@dataclass(frozen=True)
+class RunResult:
+    timeseries: dict  # signal name -> (n,) array, names in SIGNALS
+    trim: Trim
+    divergence: DivergenceError | None
+    final_state: np.ndarray
+
+
+@dataclass
+class _Environment:
+    """What actions change during a run."""
+
+    reference_rad: list  # [xi_r, beta_r, chi_r]
+    wind_speed: float
+    wind_direction: float
+
+    def apply(self, changes: dict) -> None:
+        for key, value in changes.items():
+            if key == "wind_speed_m_per_s":
+                self.wind_speed = value
+            elif key == "wind_direction_deg":
+                self.wind_direction = value
+            else:
+                self.reference_rad[("xi_ref_deg", "beta_ref_deg", "chi_ref_deg").index(key)] = \
+                    math.radians(value)
+
+    @property
+    def wind(self) -> np.ndarray:
+        return wind_vector(self.wind_speed, self.wind_direction)
+
+
+def _row(t, x, u, out, env) -> list:
+    beta_ref = math.degrees(env.reference_rad[1])
+    beta = math.degrees(x[layout.BETA])
+    row = [t, beta, beta_ref, beta - beta_ref, math.degrees(x[layout.XI]),
+           math.degrees(x[layout.CHI]), x[layout.X_C], x[layout.Y_C], x[layout.Z_C], *u]
+    for slot in (R_OMEGA, R_THRUST, R_MU):
+        row += [out[OUT_ROTOR + i * N_OUT_PER_ROTOR + slot] for i in range(4)]
+    row += [out[OUT_TETHER_TENSION], env.wind_speed]
+    return row
+
+
+def initial_integrators(gains: AttitudeGains, brakes_nm) -> Integrators:
+    """Integrators that make the controller's steady output equal the trim's braking.
+
+    u_1 = Ki_b I_b (with beta just above beta_r) and u_3 = u_4 = Ki_c I_c / 2 (u_yaw < 0)."""
+    return Integrators(beta=brakes_nm[0] / gains.ki_beta if gains.ki_beta > 0 else 0.0,
+                       chi=2.0 * brakes_nm[2] / gains.ki_chi if gains.ki_chi > 0 else 0.0)
+
+
+def run_offline(scenario: Scenario,
+                progress: Callable[[float, float], None] | None = None) -> RunResult:
+    """Trims at the initial reference and flies the scenario; progress(t, beta_deg) is called
+    about every simulated second. A divergence ends the run early and is returned, not raised."""
+    params = scenario.params
+    start = trim(params, scenario.beta_ref_deg, dt=scenario.dt_s)
+    model = Model(params)
+    env = _Environment([0.0, math.radians(scenario.beta_ref_deg),
+                        math.radians(params.environment.wind_direction_deg)],
+                       params.environment.wind_speed_m_per_s,
+                       params.environment.wind_direction_deg)
+    control_dt = 1.0 / scenario.rate_hz
+    n_ticks = int(round(scenario.duration_s * scenario.rate_hz))
+    record_every = max(1, int(round(scenario.record_interval_s * scenario.rate_hz)))
+    progress_every = max(1, int(round(scenario.rate_hz)))
+    x, state, u = start.x, initial_integrators(scenario.gains, start.brakes_nm), start.brakes_nm
+    out = model.evaluate(x, u, env.wind)[1]
+    rows = [_row(0.0, x, u, out, env)]
+    pending = list(scenario.actions)
+    divergence = None
+    for tick in range(n_ticks):
+        t = tick * control_dt
+        while pending and pending[0].t_s <= t + 1e-9:
+            env.apply(pending.pop(0).changes)
+        command = control(scenario.gains, state, x[layout.ATTITUDE], env.reference_rad,
+                          control_dt)
+        state, u = command.integrators, command.u
+        try:
+            step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, u, env.wind)
+        except DivergenceError as err:
+            divergence = err
+            break
+        x, out = step.x, step.outputs
+        if (tick + 1) % record_every == 0:
+            rows.append(_row((tick + 1) * control_dt, x, u, out, env))
+        if progress and (tick + 1) % progress_every == 0:
+            progress((tick + 1) * control_dt, math.degrees(x[layout.BETA]))
+    table = np.array(rows)
+    series = {name: table[:, k] for k, name in enumerate(SIGNALS)}
+    return RunResult(series, start, divergence, x)

@@ -1,0 +1,118 @@
+"""The paper's figures from a run's time series: attitude control (6 panels), rotor states (4)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+ROTORS = ("A", "B", "D", "E")
+COLORS = {"A": "tab:blue", "B": "tab:orange", "D": "tab:green", "E": "tab:red"}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _zoom(ax, t, curves, window):
+    """An inset showing the last `window` of the curves, where small differences show."""
+    mask = t >= t[-1] - window
+    if mask.sum() < 2:
+        return
+    inset = ax.inset_axes([0.55, 0.12, 0.42, 0.4])
+    lo, hi = np.inf, -np.inf
+    for values, kwargs in curves:
+        inset.plot(t[mask], values[mask], **kwargs)
+        lo, hi = min(lo, values[mask].min()), max(hi, values[mask].max())
+    pad = 0.1 * (hi - lo) + 1e-6
+    inset.set_ylim(lo - pad, hi + pad)
+    inset.tick_params(labelsize=7)
+    inset.ticklabel_format(axis="y", useOffset=False)
+    inset.set_title(f"last {window:g} s", fontsize=7)
+
+
+def attitude_figure(series, path: Path, title: str = "") -> Path:
+    """Paper Fig. RS1: beta with beta_r; xi and chi; u_1..u_4 with a zoom; z_c; y_c; x_c."""
+    plt = _pyplot()
+    t = series["t_s"]
+    fig, axes = plt.subplots(3, 2, figsize=(12, 9), sharex=True)
+    (a, b), (c, d), (e, f) = axes
+    a.plot(t, series["beta_deg"], label=r"$\beta$")
+    a.plot(t, series["beta_ref_deg"], "k--", lw=1, label=r"$\beta_r$")
+    a.set_ylabel("pitch (deg)")
+    a.set_title(r"(a) reference and actual pitch angle")
+    a.legend(loc="lower right")
+    b.plot(t, series["xi_deg"], label=r"roll $\xi$")
+    b.plot(t, series["chi_deg"], label=r"yaw $\chi$")
+    b.set_ylabel("angle (deg)")
+    b.set_title(r"(b) roll and yaw angles")
+    b.legend(loc="upper right")
+    curves = [(series[f"u{i + 1}_nm"], {"color": COLORS[r], "label": f"$u_{i + 1}$ ({r})",
+                                         "lw": 1}) for i, r in enumerate(ROTORS)]
+    for values, kwargs in curves:
+        c.plot(t, values, **kwargs)
+    c.set_ylim(-1.05, 0.05)
+    c.set_ylabel("braking torque (Nm)")
+    c.set_title("(c) braking torques (control inputs)")
+    c.legend(loc="lower left", ncol=2, fontsize=8)
+    _zoom(c, t, [(v, {**k, "label": None}) for v, k in curves], min(20.0, t[-1] / 4))
+    d.plot(t, series["z_c_m"])
+    d.set_ylabel("$z_c$ (m)")
+    d.set_title("(d) altitude")
+    e.plot(t, series["y_c_m"])
+    e.set_ylabel("$y_c$ (m)")
+    e.set_title("(e) lateral position")
+    f.plot(t, series["x_c_m"])
+    f.set_ylabel("$x_c$ (m)")
+    f.set_title("(f) longitudinal position")
+    for ax in (e, f):
+        ax.set_xlabel("time (s)")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or "Controller performance")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def rotor_figure(series, path: Path, title: str = "") -> Path:
+    """Paper Fig. Rs2: Omega_A, Omega_B; Omega_D, Omega_E; tension and thrusts; mu per rotor."""
+    plt = _pyplot()
+    t = series["t_s"]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    (a, b), (c, d) = axes
+    for ax, pair, name in ((a, "AB", "longitudinal"), (b, "DE", "lateral")):
+        curves = [(series[f"omega_{r}_rad_s"], {"color": COLORS[r], "label": fr"$\Omega_{r}$"})
+                  for r in pair]
+        for values, kwargs in curves:
+            ax.plot(t, values, **kwargs)
+        ax.set_ylabel("rotor speed (rad/s)")
+        ax.set_title(f"({'a' if pair == 'AB' else 'b'}) {name} rotor speeds")
+        ax.legend(loc="upper left")
+        _zoom(ax, t, [(v, {**k, "label": None}) for v, k in curves], min(200.0, t[-1] / 4))
+    c.plot(t, series["tension_n"], "k", label="tether tension $T_t$")
+    for r in ROTORS:
+        c.plot(t, series[f"thrust_{r}_n"], color=COLORS[r], lw=1, label=f"thrust {r}")
+    c.set_ylabel("force (N)")
+    c.set_title("(c) tether tension and rotor thrusts")
+    c.legend(loc="center right", fontsize=8)
+    for r in ROTORS:
+        d.plot(t, series[f"mu_{r}"], color=COLORS[r], lw=1, label=fr"$\mu_{r}$")
+    d.set_ylabel(r"tip-speed ratio $\mu$")
+    d.set_title("(d) tip-speed ratios")
+    d.legend(loc="upper right", fontsize=8)
+    for ax in (c, d):
+        ax.set_xlabel("time (s)")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or "Rotor states")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

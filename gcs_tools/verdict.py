@@ -1,0 +1,100 @@
+"""What a run shows: the scenario's checks and the summary figures compared with the paper.
+
+Both read only the time series (signal name -> array), so the offline runner and, later, the
+logs of the full MAVLink chain are judged by the same code.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .scenario import Check, Scenario
+
+ROTORS = ("A", "B", "D", "E")
+WINDOW_S = 200.0  # the paper's "last 200 s before and after the step"
+
+
+def _window(series, start: float, end: float) -> np.ndarray:
+    t = series["t_s"]
+    return (t >= start - 1e-9) & (t <= end + 1e-9)
+
+
+def statistic(values: np.ndarray, stat: str) -> float:
+    if values.size == 0:
+        return math.nan
+    return {"mean": np.mean, "mean_abs": lambda v: np.mean(np.abs(v)), "max": np.max,
+            "min": np.min, "max_abs": lambda v: np.max(np.abs(v)), "final": lambda v: v[-1],
+            "std": np.std}[stat](values).item()
+
+
+def evaluate_check(check: Check, series) -> dict:
+    value = statistic(series[check.signal][_window(series, check.from_s, check.to_s)], check.stat)
+    passed = math.isfinite(value) and (check.min is None or value >= check.min) and \
+        (check.max is None or value <= check.max)
+    return {"name": check.name, "signal": check.signal, "stat": check.stat,
+            "window_s": [check.from_s, check.to_s], "value": value, "min": check.min,
+            "max": check.max, "passed": bool(passed)}
+
+
+def _windows(scenario: Scenario, series) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(before, after): the last WINDOW_S s before the first pitch step, and of the run."""
+    end = float(series["t_s"][-1])
+    step = scenario.first_action_time("beta_ref_deg")
+    if step is None:
+        step = end
+    return (max(0.0, step - WINDOW_S), step), (max(0.0, end - WINDOW_S), end)
+
+
+def _mean(series, name, window) -> float:
+    return statistic(series[name][_window(series, *window)], "mean")
+
+
+def summarize(scenario: Scenario, series, checks: list[dict], *, divergence=None) -> dict:
+    """The summary.json figures (keys as in the issue), checks and the run's status."""
+    before, after = _windows(scenario, series)
+    step = scenario.first_action_time("beta_ref_deg")
+    transition = (step, float(series["t_s"][-1])) if step is not None else \
+        (0.1 * scenario.duration_s, float(series["t_s"][-1]))
+    mask = _window(series, *transition)
+    u_all = np.concatenate([series[f"u{i + 1}_nm"] for i in range(4)])
+    summary = {
+        "scenario": scenario.name,
+        "duration_s": float(series["t_s"][-1]),
+        "windows_s": {"before": list(before), "after": list(after), "transition": list(transition)},
+        "beta_error_deg": {
+            "before": statistic(series["beta_error_deg"][_window(series, *before)], "mean_abs"),
+            "after": statistic(series["beta_error_deg"][_window(series, *after)], "mean_abs")},
+        "chi_peak_deg": statistic(series["chi_deg"][mask], "max_abs"),
+        "xi_peak_deg": statistic(series["xi_deg"][mask], "max_abs"),
+        "u_min_nm": float(u_all.min()),
+        "u_max_nm": float(u_all.max()),
+        "omega_before_rad_s": {r: _mean(series, f"omega_{r}_rad_s", before) for r in ROTORS},
+        "omega_after_rad_s": {r: _mean(series, f"omega_{r}_rad_s", after) for r in ROTORS},
+        "y_c_final_m": float(series["y_c_m"][-1]),
+        "z_c_before_m": _mean(series, "z_c_m", before),
+        "z_c_after_m": _mean(series, "z_c_m", after),
+        "x_c_before_m": _mean(series, "x_c_m", before),
+        "x_c_after_m": _mean(series, "x_c_m", after),
+        "tension_before_n": _mean(series, "tension_n", before),
+        "tension_after_n": _mean(series, "tension_n", after),
+        "mu_before": {r: _mean(series, f"mu_{r}", before) for r in ROTORS},
+        "mu_after": {r: _mean(series, f"mu_{r}", after) for r in ROTORS},
+        "u_mean_after_nm": [_mean(series, f"u{i + 1}_nm", after) for i in range(4)],
+        "checks": checks,
+        "diverged": None if divergence is None else str(divergence),
+    }
+    summary["passed"] = divergence is None and all(c["passed"] for c in checks)
+    return summary
+
+
+def json_safe(value):
+    """NaN and infinities become None (JSON readers reject them)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

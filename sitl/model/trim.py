@@ -1,0 +1,172 @@
+"""Trim: put the vehicle near its equilibrium for a pitch reference, wind and tether length.
+
+What it solves (a quasi-static trim, MODEL.md §7's "one rotor time-marched" idea for all four):
+1. Rotors. In uniform wind the rotor loads do not depend on where the vehicle is, only on its
+   attitude. So the frame is held at (xi, beta, chi) = (0, beta_r, wind heading) and the 52-state
+   model is run with the frame's six coordinates locked until every rotor reaches its periodic
+   autorotation (rotor speed steady, flapping periodic). Averaged over whole revolutions, the
+   generalized force the frame would feel if released, R_f = Q_f - B_f - A_fr q_ddot_r
+   (aerodynamics, gravity, and the rotors' reactions, brakes included), is what the tether and
+   the brakes must cancel.
+2. Brakes. The braking torques u_1 (upwind rotor) and u_3 = u_4 (lateral pair) are found by
+   Newton on the revolution-averaged pitching and yawing moments: the steady braking that the
+   paper's controller converges to, so a run starts without a large attitude transient.
+3. Tether. The tether at C must pull with H = the mean force along the wind and V = mean lift
+   minus weight. The elastic catenary's forward relations give the (l_p, z_c) where it does.
+Not solved: the rolling moment and side force (zero by symmetry up to the rotors' 1/rev
+flapping), and the frame's own motion (it starts at rest). The result is a state near
+equilibrium, not an exact periodic orbit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import layout
+from .model import Model
+from .params import VehicleParams
+from .tether import SUSPENDED, TOUCHDOWN, catenary_geometry, solve_catenary
+from .packing import wind_vector
+
+SPIN_UP_CHUNK_S = 10.0
+MAX_SPIN_UP_S = 600.0
+STEADY_ROTOR_SPEED_RAD_S = 1e-3  # change over one chunk that counts as steady
+MAX_BRAKE_ITERATIONS = 6
+BRAKE_MOMENT_TOLERANCE_NM = 0.05
+BRAKE_PROBE_NM = 0.05
+
+
+class TrimError(ValueError):
+    """No trim exists at the requested condition; the message says which quantity fails."""
+
+
+@dataclass(frozen=True)
+class Trim:
+    """A near-equilibrium state and what the trim found on the way."""
+
+    x: np.ndarray  # (52,) the state
+    beta_deg: float
+    wind_m_s: float
+    rotor_speed_rad_s: np.ndarray  # (4,) sigma_i psi_dot_i
+    brakes_nm: np.ndarray  # (4,) the steady braking torques u_1..u_4
+    mean_force_n: np.ndarray  # (3,) revolution-averaged force on the vehicle but the tether
+    mean_moment_nm: np.ndarray  # (3,) revolution-averaged residual on (xi, beta, chi)
+    tether_horizontal_n: float
+    tether_vertical_n: float
+    spin_up_s: float
+
+
+def _total_weight(params: VehicleParams) -> float:
+    a, r = params.airframe, params.rotor
+    mass = a.frame_mass_kg + layout.N_ROTORS * (a.hub_mass_kg
+                                                 + layout.BLADES_PER_ROTOR * r.blade_mass_kg)
+    return mass * params.environment.gravity_m_per_s2
+
+
+def _held_rotor_state(params: VehicleParams, beta: float, heading: float, wind: float):
+    x = np.zeros(layout.N_X)
+    x[layout.Z_C] = 1000.0  # anywhere above ground: uniform wind
+    x[layout.BETA] = beta
+    x[layout.CHI] = heading
+    tip_speed = max(wind, 1.0) / 0.2  # mu ~ 0.2 starts the rotors above their stall speed
+    x[layout.N_Q + layout.PSI] = layout.SPIN_SIGN * tip_speed / params.rotor.tip_radius_m
+    x[layout.THETA.ravel()] = math.radians(3.0)
+    return x
+
+
+def _spin_up(held: Model, x, u, wind_vec, dt):
+    """Runs the held-frame model until the rotor speeds are steady; returns (x, seconds)."""
+    t = 0.0
+    steps = int(round(SPIN_UP_CHUNK_S / dt))
+    while t < MAX_SPIN_UP_S:
+        before = layout.rotor_speeds(x)
+        x = held.advance(x, t, dt, steps, u, wind_vec).x
+        t += SPIN_UP_CHUNK_S
+        if np.abs(layout.rotor_speeds(x) - before).max() < STEADY_ROTOR_SPEED_RAD_S:
+            return x, t
+    raise TrimError(f"rotors did not settle within {MAX_SPIN_UP_S:.0f} s (rotor speeds "
+                    f"{np.round(layout.rotor_speeds(x), 3)} rad/s)")
+
+
+def _frame_residual(free_model: Model, held: Model, x, u, wind_vec) -> np.ndarray:
+    """R_f = Q_f - B_f - A_fr q_ddot_r: what would accelerate the frame if it were let go."""
+    n = layout.N_Q
+    q_ddot = held.derivative(0.0, x, u, wind_vec)[n:]
+    q_ddot[: layout.N_FRAME] = 0.0
+    parts = free_model.generalized_forces(x, u, wind_vec)
+    total = parts["aero"] + parts["brake"] - free_model.bias(x[:n], x[n:])
+    return (total - free_model.mass_matrix(x[:n]) @ q_ddot)[: layout.N_FRAME]
+
+
+def _revolution_average(free_model: Model, held: Model, x, u, wind_vec, dt):
+    """Mean frame residual over two revolutions of rotor A; returns (mean, state after)."""
+    omega = abs(x[layout.N_Q + layout.PSI[0]])
+    n = max(8, int(round(2.0 * 2.0 * math.pi / (omega * dt))))
+    total = np.zeros(layout.N_FRAME)
+    for k in range(n):
+        total += _frame_residual(free_model, held, x, u, wind_vec)
+        x = held.advance(x, k * dt, dt, 1, u, wind_vec).x
+    return total / n, x
+
+
+def _brakes(u_pitch: float, u_lateral: float) -> np.ndarray:
+    return np.array([u_pitch, 0.0, u_lateral, u_lateral])
+
+
+def _trim_brakes(free_model, held, x, wind_vec, dt, limits):
+    """Newton on (pitch, yaw) moments over (u_1, u_3 = u_4); returns (u, residual, x)."""
+    u = np.zeros(2)
+    x, _ = _spin_up(held, x, _brakes(*u), wind_vec, dt)
+    residual, x = _revolution_average(free_model, held, x, _brakes(*u), wind_vec, dt)
+    for _ in range(MAX_BRAKE_ITERATIONS):
+        moments = residual[[layout.BETA, layout.CHI]]
+        if np.all(np.abs(moments) < BRAKE_MOMENT_TOLERANCE_NM):
+            break
+        jac = np.empty((2, 2))
+        for j in range(2):
+            du = np.zeros(2)
+            du[j] = -BRAKE_PROBE_NM
+            xp, _ = _spin_up(held, x, _brakes(*(u + du)), wind_vec, dt)
+            probe, _ = _revolution_average(free_model, held, xp, _brakes(*(u + du)), wind_vec, dt)
+            jac[:, j] = (probe[[layout.BETA, layout.CHI]] - moments) / du[j]
+        u = np.clip(u - np.linalg.solve(jac, moments), *limits)
+        x, _ = _spin_up(held, x, _brakes(*u), wind_vec, dt)
+        residual, x = _revolution_average(free_model, held, x, _brakes(*u), wind_vec, dt)
+    return _brakes(*u), residual, x
+
+
+def trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
+         brake_limits_nm: tuple[float, float] = (-1.0, 0.0)) -> Trim:
+    """Near-equilibrium 52-state at pitch beta_deg in the parameters' wind and tether."""
+    env, teth = params.environment, params.tether
+    wind = env.wind_speed_m_per_s
+    if wind <= 0.0:
+        raise TrimError(f"wind_speed_m_per_s = {wind}: an autogyro needs wind to fly (> 0)")
+    heading = math.radians(env.wind_direction_deg)
+    wind_vec = wind_vector(wind, env.wind_direction_deg)
+    free = np.ones(layout.N_Q)
+    free[: layout.N_FRAME] = 0.0
+    held = Model(params, tether=False, free=free)
+    free_model = Model(params, tether=False)
+    x0 = _held_rotor_state(params, math.radians(beta_deg), heading, wind)
+    x, spin_up_s = _spin_up(held, x0, np.zeros(layout.N_ROTORS), wind_vec, dt)
+    brakes, residual, x = _trim_brakes(free_model, held, x, wind_vec, dt, brake_limits_nm)
+    force = residual[:3]
+    along = force[0] * math.cos(heading) + force[1] * math.sin(heading)
+    vertical = force[2]
+    if vertical <= 0.0:
+        raise TrimError(f"beta = {beta_deg} deg, wind = {wind} m/s: the rotors cannot lift the "
+                        f"vehicle (net lift {vertical:.1f} N, weight {_total_weight(params):.1f} N)")
+    w = teth.linear_density_kg_per_m * env.gravity_m_per_s2
+    code = SUSPENDED if vertical >= w * teth.length_m else TOUCHDOWN
+    l_p, z_c = catenary_geometry(along, vertical, teth.length_m, w, teth.axial_stiffness_n, code)
+    solve_catenary(l_p, z_c, teth.length_m, w, teth.axial_stiffness_n)  # raises if impossible
+    x = x.copy()
+    x[layout.X_C], x[layout.Y_C], x[layout.Z_C] = l_p * math.cos(heading), \
+        l_p * math.sin(heading), z_c
+    x[layout.N_Q: layout.N_Q + layout.N_FRAME] = 0.0
+    return Trim(x, beta_deg, wind, layout.rotor_speeds(x), brakes, force, residual[3:], along,
+                vertical, spin_up_s)
