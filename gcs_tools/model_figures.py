@@ -16,10 +16,10 @@ import numpy as np
 
 from sitl.model import layout
 from sitl.model.kinematics import frame_rotation
-from sitl.model.model import DivergenceError, Model
+from sitl.bench import step_study_rows
+from sitl.model.model import Model
 from sitl.model.packing import hub_positions
 from sitl.model.params import VehicleParams
-from sitl.model.simulation import reference_solution, simulate
 from sitl.model.states import representative_state
 from sitl.model.tether import catenary_profile
 
@@ -302,35 +302,6 @@ def draw_vehicle(path, params: VehicleParams | None = None) -> None:
 
 
 # --- figure 2: the step-size study ----------------------------------------------------------
-def step_size_errors(final: np.ndarray, ref: np.ndarray) -> dict:
-    """The study's error measures (as in sitl.bench.step_size_study) between two states."""
-    err = np.abs(np.asarray(final) - np.asarray(ref))
-    return {"position_m": float(err[layout.POSITION].max()),
-            "attitude_deg": float(np.degrees(err[layout.ATTITUDE].max())),
-            "flap_deg": float(np.degrees(err[layout.THETA.ravel()].max())),
-            "rotor_speed_rad_s": float(err[layout.N_Q + layout.PSI].max())}
-
-
-def step_study_rows(t_end_s: float = 10.0, steps_ms=(2.5, 5, 10, 20, 50, 100)) -> list[dict]:
-    """RK4 error after t_end against solve_ivp (DOP853, rtol = atol = 1e-11), one dict per step.
-
-    The same computation as `sitl.bench.step_size_study`; a step that diverges gives NaN errors.
-    """
-    model = Model()
-    x0 = representative_state()
-    ref = reference_solution(model, x0, t_end_s, t_eval=[t_end_s], rtol=1e-11, atol=1e-11).x[-1]
-    rows = []
-    for dt_ms in steps_ms:
-        dt = dt_ms / 1000.0
-        try:
-            final = simulate(model, x0, t_end_s, dt, sample_every=int(round(t_end_s / dt))).x[-1]
-            errors = step_size_errors(final, ref)
-        except DivergenceError:
-            errors = {key: float("nan") for key, _, _ in _ERROR_SERIES}
-        rows.append({"dt_ms": float(dt_ms), **errors})
-    return rows
-
-
 def draw_step_study(path, rows, t_end_s: float = 10.0) -> None:
     """Log-log RK4 error vs step, one line per error measure, slope-4 guide, default step marked."""
     plt = _pyplot()

@@ -15,7 +15,7 @@ from numba import njit
 
 from .model import layout
 from .model.derivative import evaluate
-from .model.model import Model
+from .model.model import DivergenceError, Model
 from .model.packing import N_OUT, OUT_INFLOW_PASSES
 from .model.params import VehicleParams, load_params
 from .model.simulation import reference_solution, simulate
@@ -73,22 +73,42 @@ def run_benchmark(dt_s: float = DEFAULT_DT_S, sim_seconds: float = 20.0, repeats
     return BenchResult(per_eval / n_evaluations * 1e6, per_run / n_steps * 1e6, dt_s, passes)
 
 
-def step_size_study(t_end_s: float = 10.0, steps_ms=(2.5, 5.0, 10.0, 20.0, 50.0, 100.0)) -> str:
-    """Markdown table: RK4 error after t_end against solve_ivp (DOP853, rtol = atol = 1e-11)."""
+def step_size_errors(final: np.ndarray, ref: np.ndarray) -> dict:
+    """The study's error measures between two states."""
+    err = np.abs(np.asarray(final) - np.asarray(ref))
+    return {"position_m": float(err[layout.POSITION].max()),
+            "attitude_deg": float(np.degrees(err[layout.ATTITUDE].max())),
+            "flap_deg": float(np.degrees(err[layout.THETA.ravel()].max())),
+            "rotor_speed_rad_s": float(err[layout.N_Q + layout.PSI].max())}
+
+
+def step_study_rows(t_end_s: float = 10.0, steps_ms=(2.5, 5.0, 10.0, 20.0, 50.0, 100.0)):
+    """RK4 error after t_end against solve_ivp (DOP853, rtol = atol = 1e-11), one dict per step;
+    a step that diverges gives NaN errors."""
     model = Model()
     x0 = representative_state()
     ref = reference_solution(model, x0, t_end_s, t_eval=[t_end_s], rtol=1e-11, atol=1e-11).x[-1]
-    rows = ["| dt (ms) | position (m) | attitude (deg) | flap (deg) | rotor speed (rad/s) |",
-            "|---|---|---|---|---|"]
+    rows = []
     for dt_ms in steps_ms:
         dt = dt_ms / 1000.0
-        final = simulate(model, x0, t_end_s, dt, sample_every=int(round(t_end_s / dt))).x[-1]
-        err = np.abs(final - ref)
-        rows.append(f"| {dt_ms:g} | {err[layout.POSITION].max():.1e} "
-                    f"| {np.degrees(err[layout.ATTITUDE].max()):.1e} "
-                    f"| {np.degrees(err[layout.THETA.ravel()].max()):.1e} "
-                    f"| {err[layout.N_Q + layout.PSI].max():.1e} |")
-    return "\n".join(rows)
+        try:
+            final = simulate(model, x0, t_end_s, dt, sample_every=int(round(t_end_s / dt))).x[-1]
+            errors = step_size_errors(final, ref)
+        except DivergenceError:
+            errors = dict.fromkeys(("position_m", "attitude_deg", "flap_deg",
+                                    "rotor_speed_rad_s"), float("nan"))
+        rows.append({"dt_ms": float(dt_ms), **errors})
+    return rows
+
+
+def step_size_table(rows) -> str:
+    """The study as a markdown table."""
+    lines = ["| dt (ms) | position (m) | attitude (deg) | flap (deg) | rotor speed (rad/s) |",
+             "|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['dt_ms']:g} | {r['position_m']:.1e} | {r['attitude_deg']:.1e} "
+                     f"| {r['flap_deg']:.1e} | {r['rotor_speed_rad_s']:.1e} |")
+    return "\n".join(lines)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -110,7 +130,7 @@ def main(args: argparse.Namespace) -> int:
     if args.step_study:
         print("Step-size study: RK4 state error after 10 s from a flying state, against "
               "solve_ivp DOP853 (rtol = atol = 1e-11)")
-        print(step_size_study())
+        print(step_size_table(step_study_rows()))
         print()
     result = run_benchmark(args.dt / 1000.0, args.seconds, args.repeats, params=params)
     print(f"state derivative: {result.us_per_derivative:.1f} us per evaluation "

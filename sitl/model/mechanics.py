@@ -22,7 +22,7 @@ from numba import njit
 
 from .kinematics import all_blade_axes, axis, blade_axes, coordinate_index, frame_angular
 from .packing import P_BLADE_MASS, P_FRAME_MASS, P_G, P_HUB_MASS, P_HUB_RADIUS, P_TIP_RADIUS
-from .vec3 import add, axpy, cross, dot, rows_times, rows_transpose_times, scale, sub
+from .vec3 import add, axpy, cross, dot, rows_times, rows_transpose_times, scale, sym_times
 
 
 @njit(cache=True)
@@ -57,12 +57,6 @@ def _add_axis_tensor(j, k, sign, a):
     return (j[0] + k * (1.0 + sign * a[0] * a[0]), j[1] + k * (1.0 + sign * a[1] * a[1]),
             j[2] + k * (1.0 + sign * a[2] * a[2]), j[3] + k * sign * a[0] * a[1],
             j[4] + k * sign * a[0] * a[2], j[5] + k * sign * a[1] * a[2])
-
-
-@njit(cache=True)
-def _sym_times(s, v):
-    return (s[0] * v[0] + s[3] * v[1] + s[4] * v[2], s[3] * v[0] + s[1] * v[1] + s[5] * v[2],
-            s[4] * v[0] + s[5] * v[1] + s[2] * v[2])
 
 
 @njit(cache=True)
@@ -178,7 +172,7 @@ def mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, 
         lever = cross(gax[r], first)
         for c in range(3):
             _set_pair(a_mat, c, 3 + r, lever[c])
-        j_g = _sym_times(comp_j, gax[r])
+        j_g = sym_times(comp_j, gax[r])
         for c in range(r, 3):
             _set_pair(a_mat, 3 + c, 3 + r, dot(gax[c], j_g))
 
