@@ -67,13 +67,12 @@ def rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n
 
 @njit(cache=True)
 def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds,
-            n_blades, free, limits, out):
+            n_blades, free, limits, out, xdot):
     """Runs n_steps RK4 steps from (t, x).
 
     Returns (x, t, steps_done, divergence code, index, value, model status). On divergence x is
-    the last healthy state. `out` holds the outputs at the returned state.
+    the last healthy state. `out` and `xdot` hold the outputs and x_dot at the returned state.
     """
-    xdot = np.empty(x.shape[0])
     t_start = t
     for step in range(n_steps):
         x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,

@@ -44,6 +44,7 @@ class StepResult:
     x: np.ndarray
     t: float
     outputs: np.ndarray
+    x_dot: np.ndarray  # f at the returned state (accelerations for the sensors)
 
 
 class Model:
@@ -135,12 +136,13 @@ class Model:
         if bad.size:
             raise self._divergence(t, DIV_NON_FINITE, bad[0], x[bad[0]], 0, x)
         out = np.zeros(N_OUT)
+        xdot = np.empty(2 * self.n_q)
         x_new, t_new, done, code, index, value, status = advance(
             _f64(x), float(t), float(dt), int(n_steps), _f64(u), _f64(wind), *self._args(),
-            self.limits, out)
+            self.limits, out, xdot)
         if code:
             raise self._divergence(t + done * dt, code, index, value, status, x_new)
-        return StepResult(x_new, t_new, out)
+        return StepResult(x_new, t_new, out, xdot)
 
     def _divergence(self, t, code, index, value, status, x) -> DivergenceError:
         names = layout.state_names() if self.n_q == layout.N_Q else [f"x[{j}]" for j in
