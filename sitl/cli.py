@@ -1,0 +1,108 @@
+"""`autogyro-sitl` (also `python -m sitl`): the SITL process's command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .link import PortInUseError
+from .model.model import DivergenceError
+from .model.params import ParameterError, VehicleParams, load_params
+from .model.trim import TrimError, trim
+from .process import HIL_PORT, TRUTH_PORT, Sitl, SitlOptions, install_signal_handlers, report, \
+    stats_json
+
+
+def _speed(text: str) -> float | None:
+    if text == "max":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--speed {text!r}: a number > 0 or 'max'") from None
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"--speed {text!r}: must be > 0 (or 'max')")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="autogyro-sitl",
+        description="The SITL process: integrates the 52-state tethered-autogyro model from trim, "
+                    "simulates noisy IMU, magnetometer, barometer and GPS, and speaks MAVLink: "
+                    f"HIL_SENSOR/HIL_GPS to the flight controller on UDP {HIL_PORT} (it listens), "
+                    f"braking torques back in HIL_ACTUATOR_CONTROLS, ground truth and SIM_* "
+                    f"parameters on its own stream to UDP {TRUTH_PORT}.")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--scenario", metavar="FILE",
+                        help="scenario file: its vehicle parameters and initial pitch reference")
+    source.add_argument("--params", metavar="FILE", help="parameter file (TOML)")
+    p.add_argument("--beta", type=float, metavar="DEG",
+                   help="trim pitch (default: the scenario's initial reference, else 4.5)")
+    p.add_argument("--speed", type=_speed, default=1.0, metavar="N|max",
+                   help="1 = real time (default), N = N x real time, max = as fast as the "
+                        "flight controller answers")
+    p.add_argument("--instance", type=int, default=0, metavar="N",
+                   help="adds 10*N to every port, so parallel runs never collide (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="stop after S simulated seconds (default: run until SIGINT/SIGTERM)")
+    p.add_argument("--dt-ms", type=float, default=4.0,
+                   help="physics step = IMU period, ms (default 4: 250 Hz)")
+    p.add_argument("--hil-port", type=int, default=HIL_PORT, help=f"HIL port (default {HIL_PORT})")
+    p.add_argument("--truth-port", type=int, default=TRUTH_PORT,
+                   help=f"where the truth stream goes (default {TRUTH_PORT})")
+    p.add_argument("--free-run", action="store_true",
+                   help="integrate in real time before the flight controller answers (default: "
+                        "hold the clock at 0 until it does, for reproducible runs)")
+    p.add_argument("--lockstep-timeout", type=float, default=1.0, metavar="S",
+                   help="after S s without an answer, release the brakes and run free (default 1)")
+    p.add_argument("--stats", metavar="FILE", help="write the run's statistics as JSON")
+    return p
+
+
+def _initial(args) -> tuple[VehicleParams, float]:
+    if args.scenario:
+        from gcs_tools.offline import SIGNALS  # the scenario format lives with the runner
+        from gcs_tools.scenario import load_scenario
+
+        scenario = load_scenario(args.scenario, SIGNALS)
+        return scenario.params, args.beta if args.beta is not None else scenario.beta_ref_deg
+    params = load_params(args.params) if args.params else VehicleParams()
+    return params, args.beta if args.beta is not None else 4.5
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if not 0 <= args.instance <= 100:
+            raise ParameterError(f"--instance {args.instance}: must be in [0, 100]")
+        if not 0.1 <= args.dt_ms <= 20.0:
+            raise ParameterError(f"--dt-ms {args.dt_ms}: must be in [0.1, 20]")
+        params, beta = _initial(args)
+        start = trim(params, beta)
+        options = SitlOptions(speed=args.speed, instance=args.instance, seed=args.seed,
+                              dt_s=args.dt_ms / 1000.0, hil_port=args.hil_port,
+                              truth_port=args.truth_port, free_run=args.free_run,
+                              lockstep_timeout_s=args.lockstep_timeout,
+                              duration_s=args.duration)
+        sitl = Sitl(params, start.x, options, brakes_nm=start.brakes_nm)
+    except (ParameterError, TrimError, PortInUseError, ValueError) as err:
+        print(f"autogyro-sitl: error: {err}", file=sys.stderr)
+        return 2
+    install_signal_handlers(sitl)
+    print(f"autogyro-sitl: ready, HIL on UDP {options.host}:{sitl.hil.port}, truth to "
+          f"{options.host}:{options.port(options.truth_port)}", file=sys.stderr, flush=True)
+    try:
+        stats = sitl.run()
+    finally:
+        sitl.close()
+    report(stats)
+    if args.stats:
+        Path(args.stats).write_text(stats_json(stats) + "\n")
+    return 3 if stats.diverged else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""The HIL link's payloads: actuator controls in (validated), truth quaternion out.
+
+Controls (INTERFACES.md): HIL_ACTUATOR_CONTROLS.controls[0..3] are the braking torques u_1..u_4
+divided by the torque limit (1 Nm), so in [-1, 0]; braking applies only while `mode` carries
+MAV_MODE_FLAG_SAFETY_ARMED. Anything outside [-1, 0] (NaN included) is clamped (NaN -> 0,
+released) and counted; the SITL reports the first such message by STATUSTEXT.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import conventions
+from .link import mavlink
+from .truth import Truth
+
+TORQUE_LIMIT_NM = 1.0
+LOCKSTEP_FLAG = 1
+
+
+@dataclass(frozen=True)
+class Controls:
+    time_usec: int
+    brakes_nm: np.ndarray  # (4,) u_1..u_4 after clamping and the armed check
+    armed: bool
+    lockstep: bool
+    clamped: int  # how many of the four channels were out of range
+
+
+def decode_controls(msg) -> Controls:
+    """Validated braking torques from a HIL_ACTUATOR_CONTROLS message."""
+    raw = list(msg.controls[:4])
+    clamped = 0
+    u = np.zeros(4)
+    for i, value in enumerate(raw):
+        value = float(value)
+        if not math.isfinite(value):
+            clamped += 1
+            value = 0.0
+        elif value < -1.0 or value > 0.0:
+            clamped += 1
+            value = min(0.0, max(-1.0, value))
+        u[i] = value * TORQUE_LIMIT_NM
+    armed = bool(msg.mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+    if not armed:
+        u[:] = 0.0
+    return Controls(int(msg.time_usec), u, armed, bool(msg.flags & LOCKSTEP_FLAG), clamped)
+
+
+def encode_controls(mav, time_usec: int, brakes_nm, armed: bool = True, lockstep: bool = True):
+    """The flight controller's side: HIL_ACTUATOR_CONTROLS for torques u_1..u_4 (Nm)."""
+    controls = [0.0] * 16
+    for i, value in enumerate(brakes_nm):
+        controls[i] = float(value) / TORQUE_LIMIT_NM
+    mode = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
+    return mav.hil_actuator_controls_encode(time_usec, controls, mode,
+                                            LOCKSTEP_FLAG if lockstep else 0)
+
+
+def state_quaternion(mav, time_usec: int, truth: Truth, home):
+    """HIL_STATE_QUATERNION: the truth, for logs only (a flight controller must not use it)."""
+    roll, pitch, yaw = conventions.euler_from_model(*truth.attitude_rad)
+    q = conventions.quaternion_from_euler(roll, pitch, yaw)
+    p, qr, r = conventions.to_frd(truth.omega_body_rad_s)
+    n, e, d = conventions.to_ned(truth.position_m)
+    lat, lon, alt = conventions.geodetic_from_ned(n, e, d, *home)
+    v = conventions.to_ned(truth.velocity_m_s)
+    g = 9.80665
+    specific = truth.c_f @ (truth.acceleration_m_s2 + np.array([0.0, 0.0, 9.81]))
+    acc = conventions.to_frd(specific) / g * 1000.0  # mG
+    airspeed = _int(np.linalg.norm(truth.wind_m_s - truth.velocity_m_s) * 100, 0, 65535)
+    return mav.hil_state_quaternion_encode(
+        time_usec, [float(c) for c in q], p, qr, r, int(round(lat * 1e7)),
+        int(round(lon * 1e7)), int(round(alt * 1000)), *(_int16(c * 100) for c in v),
+        airspeed, airspeed, *(_int16(c) for c in acc))
+
+
+def _int(value: float, low: int, high: int) -> int:
+    return int(min(high, max(low, round(float(value)))))
+
+
+def _int16(value: float) -> int:
+    """MAVLink int16 fields saturate instead of wrapping."""
+    return _int(value, -32768, 32767)
+
+
+def hil_sensor(mav, time_usec: int, frame, held):
+    """HIL_SENSOR for step k: fresh readings where due (fields_updated), the held rest."""
+    imu = frame.imu or held.last_imu
+    mag = frame.magnetometer or held.last_magnetometer
+    baro = frame.barometer or held.last_barometer
+    acc = imu.accel_frd_m_s2 if imu else np.zeros(3)
+    gyro = imu.gyro_frd_rad_s if imu else np.zeros(3)
+    field_ = mag.field_frd_gauss if mag else np.zeros(3)
+    pressure = baro.abs_pressure_hpa if baro else 0.0
+    diff = baro.diff_pressure_hpa if baro else 0.0
+    altitude = baro.pressure_altitude_m if baro else 0.0
+    temperature = baro.temperature_degc if baro else 0.0
+    return mav.hil_sensor_encode(time_usec, *map(float, acc), *map(float, gyro),
+                                 *map(float, field_), float(pressure), float(diff),
+                                 float(altitude), float(temperature), frame.fields_updated, 0)
+
+
+def hil_gps(mav, time_usec: int, gps):
+    """HIL_GPS from a GPS reading (no fix: zeros with fix_type 0 or 1)."""
+    if not gps.has_fix:
+        return mav.hil_gps_encode(time_usec, gps.fix_type, 0, 0, 0, 65535, 65535, 65535, 0, 0, 0,
+                                  65535, gps.satellites_visible)
+    vn, ve, vd = (_int16(c * 100) for c in gps.vel_ned_m_s)
+    return mav.hil_gps_encode(time_usec, gps.fix_type, int(round(gps.lat_deg * 1e7)),
+                              int(round(gps.lon_deg * 1e7)), int(round(gps.alt_m * 1000)),
+                              gps.eph_cm, gps.epv_cm, _int(gps.ground_speed_m_s * 100, 0, 65534),
+                              vn, ve, vd, _int(gps.course_deg * 100, 0, 35999),
+                              gps.satellites_visible)

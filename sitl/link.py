@@ -1,0 +1,130 @@
+"""A MAVLink 2 endpoint on one UDP socket: bind safely, send, receive and parse what arrived.
+
+Shared by the SITL, the flight controller and the ground-station tools. The pymavlink dialect
+is imported directly (MAVLink 2 framing regardless of the MAVLINK20 environment variable).
+A socket is never bound with SO_REUSEADDR: on Linux that would let two processes share a port
+and one silently steal the other's packets. Binding a taken port is a PortInUseError that says
+which port and which option moves it.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import select
+import socket
+from dataclasses import dataclass, field
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+LOOPBACK = "127.0.0.1"
+MAX_DATAGRAM = 65535
+
+
+class PortInUseError(RuntimeError):
+    """A UDP port this process must bind is taken by another process."""
+
+
+def port_is_free(port: int, host: str = LOOPBACK) -> bool:
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        probe.bind((host, port))
+        return True
+    except OSError:
+        return False
+    finally:
+        probe.close()
+
+
+@dataclass
+class LinkCounters:
+    received: int = 0
+    sent: int = 0
+    bad_frames: int = 0  # bytes pymavlink could not parse (bad CRC, truncation, noise)
+    by_type: dict = field(default_factory=dict)
+
+
+class MavlinkEndpoint:
+    """One UDP socket, one MAVLink codec. `peer` is the last address a valid frame came from."""
+
+    def __init__(self, *, bind_port: int | None = None, bind_host: str = LOOPBACK,
+                 remote: tuple[str, int] | None = None, system_id: int = 1,
+                 component_id: int = 1, what: str = "MAVLink", option: str = "--instance"):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.bind((bind_host, bind_port or 0))
+        except OSError as err:
+            self.sock.close()
+            if err.errno == errno.EADDRINUSE:
+                raise PortInUseError(f"{what}: UDP port {bind_port} on {bind_host} is already in "
+                                     f"use by another process (choose another with {option})")
+            raise
+        self.sock.setblocking(False)
+        self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+        self.mav.robust_parsing = True
+        self.remote = remote
+        self.peer: tuple[str, int] | None = None
+        self.counters = LinkCounters()
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def send(self, msg, address: tuple[str, int] | None = None) -> bytes | None:
+        """Packs and sends msg to `address`, else the remote, else the last peer; returns bytes."""
+        target = address or self.remote or self.peer
+        if target is None:
+            return None
+        buf = msg.pack(self.mav)
+        self.send_bytes(buf, target)
+        return buf
+
+    def send_bytes(self, buf: bytes, address: tuple[str, int]) -> None:
+        try:
+            self.sock.sendto(buf, address)
+            self.counters.sent += 1
+        except OSError:  # nobody listening (ICMP port unreachable) or buffer full: UDP drops it
+            pass
+
+    def receive(self, timeout_s: float = 0.0) -> list:
+        """Every message that arrived (waiting up to timeout_s for the first datagram).
+
+        Returns a list of (message, source address, raw datagram) tuples.
+        """
+        ready, _, _ = select.select([self.sock], [], [], max(0.0, timeout_s))
+        if not ready:
+            return []
+        messages = []
+        while True:
+            try:
+                data, address = self.sock.recvfrom(MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:  # e.g. ICMP unreachable reported on a later recv
+                continue
+            messages.extend((msg, address, data) for msg in self._parse(data))
+        return messages
+
+    def _parse(self, data: bytes) -> list:
+        try:
+            parsed = self.mav.parse_buffer(data) or []
+        except Exception:  # pymavlink raises on some malformed input even when robust
+            self.counters.bad_frames += 1
+            return []
+        good = []
+        for msg in parsed:
+            if msg.get_type() == "BAD_DATA":
+                self.counters.bad_frames += 1
+                continue
+            good.append(msg)
+            self.counters.received += 1
+            kind = msg.get_type()
+            self.counters.by_type[kind] = self.counters.by_type.get(kind, 0) + 1
+        return good
+
+    def note_peer(self, address) -> None:
+        self.peer = address
+
+    def close(self) -> None:
+        self.sock.close()

@@ -1,0 +1,53 @@
+"""Real-time pacing without drift: simulated time t is due at wall time start + t / speed.
+
+Targets are absolute, so a late step is followed by early ones until the schedule is met again
+(no accumulated drift); lateness beyond one step counts as an overrun, and the worst lag is
+kept. speed = None means "as fast as possible" (no waiting at all).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+SPIN_S = 0.0005  # the last half millisecond is waited by spinning: sleep() overshoots
+
+
+@dataclass
+class Pacer:
+    speed: float | None
+    clock: Callable[[], float] = time.monotonic
+    sleep: Callable[[float], None] = time.sleep
+    overruns: int = 0
+    max_lag_s: float = 0.0
+    max_gap_s: float = 0.0  # largest |simulated - wall x speed| seen at a step, s of sim time
+    _wall0: float | None = field(default=None, repr=False)
+    _sim0: float = 0.0
+
+    def restart(self, sim_t: float) -> None:
+        """Anchors the schedule: sim_t is due now."""
+        self._wall0 = self.clock()
+        self._sim0 = sim_t
+
+    def wait_until(self, sim_t: float, step_s: float) -> float:
+        """Waits until sim_t is due; returns how late it is (s of wall time, >= 0)."""
+        if self.speed is None:
+            return 0.0
+        if self._wall0 is None:
+            self.restart(sim_t)
+        target = self._wall0 + (sim_t - self._sim0) / self.speed
+        while True:
+            remaining = target - self.clock()
+            if remaining <= 0.0:
+                break
+            if remaining > SPIN_S:
+                self.sleep(remaining - SPIN_S)
+        now = self.clock()
+        lag = max(0.0, now - target)
+        if lag > step_s / self.speed:
+            self.overruns += 1
+        self.max_lag_s = max(self.max_lag_s, lag)
+        gap = abs((sim_t - self._sim0) - (now - self._wall0) * self.speed)
+        self.max_gap_s = max(self.max_gap_s, gap)
+        return lag

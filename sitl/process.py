@@ -1,0 +1,329 @@
+"""The SITL process: integrates the model, samples the sensors, speaks the HIL link.
+
+One loop, one thread. For each physics step k (dt = 4 ms, the 250 Hz IMU rate):
+    sample sensors from the truth at t_k -> send HIL_SENSOR(t_k) (+ HIL_GPS, HIL_STATE_QUATERNION
+    when due) -> publish truth -> obtain the controls for step k -> pace -> integrate to t_k+1.
+Controls, by mode:
+- lockstep (once the flight controller has answered): wait for HIL_ACTUATOR_CONTROLS echoing
+  t_k, resending the sensors every `resend_s`; a lost packet costs a delay, never a deadlock.
+  If no answer comes within `lockstep_timeout_s` the brakes are released, it is reported, and
+  the SITL runs free in real time until the flight controller answers again.
+- before the first answer: by default simulated time is held at t = 0 (sensors re-sent) until
+  the flight controller answers, so a run does not depend on when the flight controller
+  started; with `free_run` it integrates in real time with the brakes released (PX4 style).
+Speed: 1 = real time, N = N x real time, None (max) = as fast as the lockstep goes. The same
+seed, parameters and initial state give the same trajectory at every speed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import select
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .hil import decode_controls, hil_gps, hil_sensor, state_quaternion
+from .link import LOOPBACK, MavlinkEndpoint, mavlink
+from .model.model import DivergenceError, Model, StepResult
+from .model.packing import wind_vector
+from .model.params import VehicleParams
+from .pacing import Pacer
+from .sensors.params import SensorParams
+from .sensors.suite import SensorSuite
+from .truth import truth_from_step
+from .truth_stream import TruthStream
+
+SITL_COMPONENT_ID = 51  # not 1: the flight controller is component 1 to ground stations
+HIL_PORT = 4560
+TRUTH_PORT = 14560
+INSTANCE_PORT_STEP = 10
+TRUTH_QUATERNION_HZ = 50.0
+
+
+@dataclass(frozen=True)
+class SitlOptions:
+    speed: float | None = 1.0  # None = as fast as possible
+    instance: int = 0
+    seed: int = 0
+    dt_s: float = 0.004
+    host: str = LOOPBACK
+    hil_port: int = HIL_PORT
+    truth_port: int = TRUTH_PORT
+    resend_s: float = 0.02
+    lockstep_timeout_s: float = 1.0
+    free_run: bool = False
+    duration_s: float | None = None
+
+    def port(self, base: int) -> int:
+        return base + INSTANCE_PORT_STEP * self.instance
+
+
+@dataclass
+class SitlStats:
+    steps: int = 0
+    sim_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    lockstep_steps: int = 0
+    lockstep_wall_s: float = 0.0  # wall time from the first lockstep step to the end
+    resends: int = 0
+    lockstep_losses: int = 0
+    stale_controls: int = 0
+    clamped_controls: int = 0
+    overruns: int = 0
+    max_lag_s: float = 0.0
+    max_gap_s: float = 0.0
+    bad_frames: int = 0
+    rejected_param_sets: int = 0
+    diverged: str | None = None
+    final_state: list = field(default_factory=list)
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else math.inf
+
+    @property
+    def lockstep_real_time_factor(self) -> float:
+        """Simulated seconds per wall second while in lockstep (start-up excluded)."""
+        dt = self.sim_time_s / self.steps if self.steps else 0.0
+        return self.lockstep_steps * dt / self.lockstep_wall_s if self.lockstep_wall_s else 0.0
+
+
+class Sitl:
+    """The process's state; `run()` flies until the duration, a divergence or stop()."""
+
+    def __init__(self, params: VehicleParams, x0: np.ndarray, options: SitlOptions,
+                 sensor_params: SensorParams | None = None, brakes_nm=None):
+        self.params, self.options = params, options
+        self.model = Model(params)
+        rate = round(1.0 / options.dt_s)
+        self.suite = SensorSuite(sensor_params or SensorParams(), physics_rate_hz=rate,
+                                 gravity_m_s2=params.environment.gravity_m_per_s2)
+        self.rng = np.random.default_rng(options.seed)
+        self.sensor_state = self.suite.initial_state(self.rng)
+        self.hil = MavlinkEndpoint(bind_port=options.port(options.hil_port), bind_host=options.host,
+                                   system_id=1, component_id=SITL_COMPONENT_ID,
+                                   what="SITL HIL link", option="--instance or --hil-port")
+        self.truth_link = MavlinkEndpoint(remote=(options.host, options.port(options.truth_port)),
+                                          bind_host=options.host, system_id=1,
+                                          component_id=SITL_COMPONENT_ID)
+        env = params.environment
+        self.stream = TruthStream(self.truth_link, env.wind_speed_m_per_s, env.wind_direction_deg,
+                                  home=self._home())
+        self.wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
+        self.x = np.asarray(x0, dtype=float)
+        self.k = 0
+        self.u = np.zeros(4) if brakes_nm is None else np.asarray(brakes_nm, dtype=float)
+        self.lockstep = False
+        self.fc_address = None
+        self.stats = SitlStats()
+        self._stop = False
+        self._reported_clamp = False
+        self._next_hil_heartbeat = 0.0
+        self._next_quaternion = 0.0
+        self._heard_controls = False
+        self._lockstep_started = None
+        xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
+        self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot), self.wind, self.u)
+
+    def _home(self):
+        g = self.suite.params.gps
+        return g.home_lat_deg, g.home_lon_deg, g.home_alt_m
+
+    # --- the loop -------------------------------------------------------------------------
+    def stop(self, *_args) -> None:
+        self._stop = True
+
+    def run(self) -> SitlStats:
+        opts = self.options
+        dt = opts.dt_s
+        lock_pacer, free_pacer = Pacer(opts.speed), Pacer(1.0)
+        start = time.monotonic()
+        while not self._stop:
+            t = self.k * dt
+            if opts.duration_s is not None and t >= opts.duration_s - 1e-9:
+                break
+            time_usec = int(round(t * 1e6))
+            frame, self.sensor_state = self.suite.step(self.truth, self.k, self.rng,
+                                                       self.sensor_state)
+            packets = self._sensor_packets(time_usec, frame)
+            self._send_to_fc(packets)
+            self.stream.publish(self.truth)
+            was_lockstep = self.lockstep
+            self._obtain_controls(time_usec, packets)
+            if self._stop:
+                break
+            pacer = lock_pacer if self.lockstep else free_pacer
+            if self.lockstep != was_lockstep or pacer._wall0 is None:
+                pacer.restart(t)
+            pacer.wait_until(t + dt, dt)
+            try:
+                step = self.model.advance(self.x, t, dt, 1, self.u, self.wind)
+            except DivergenceError as err:
+                self.stats.diverged = str(err)
+                self._statustext(f"SITL: {err}"[:50], mavlink.MAV_SEVERITY_CRITICAL)
+                break
+            self.x = step.x
+            self.truth = truth_from_step(step, self.wind, self.u)
+            self.k += 1
+            if self.lockstep:
+                self.stats.lockstep_steps += 1
+                if self._lockstep_started is None:
+                    self._lockstep_started = time.monotonic()
+        self._finish(start, lock_pacer, free_pacer)
+        return self.stats
+
+    def _finish(self, start, *pacers) -> None:
+        s = self.stats
+        s.steps = self.k
+        s.sim_time_s = self.k * self.options.dt_s
+        s.wall_time_s = time.monotonic() - start
+        if self._lockstep_started is not None:
+            s.lockstep_wall_s = time.monotonic() - self._lockstep_started
+        s.overruns = sum(p.overruns for p in pacers)
+        s.max_lag_s = max(p.max_lag_s for p in pacers)
+        s.max_gap_s = max(p.max_gap_s for p in pacers)
+        s.bad_frames = self.hil.counters.bad_frames + self.truth_link.counters.bad_frames
+        s.rejected_param_sets = self.stream.rejected_param_sets
+        s.final_state = self.x.tolist()
+
+    # --- the HIL link -------------------------------------------------------------------------
+    def _sensor_packets(self, time_usec: int, frame) -> list[bytes]:
+        mav = self.hil.mav
+        packets = [hil_sensor(mav, time_usec, frame, self.sensor_state).pack(mav)]
+        if frame.gps is not None:
+            packets.append(hil_gps(mav, time_usec, frame.gps).pack(mav))
+        t = self.truth.t_s
+        if t + 1e-9 >= self._next_quaternion:
+            self._next_quaternion = t + 1.0 / TRUTH_QUATERNION_HZ
+            packets.append(state_quaternion(mav, time_usec, self.truth, self._home()).pack(mav))
+        if t + 1e-9 >= self._next_hil_heartbeat:
+            self._next_hil_heartbeat = t + 1.0
+            packets.append(self._heartbeat().pack(mav))
+        return packets
+
+    def _heartbeat(self):
+        return self.hil.mav.heartbeat_encode(mavlink.MAV_TYPE_GENERIC,
+                                             mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                                             mavlink.MAV_STATE_ACTIVE)
+
+    def _send_to_fc(self, packets) -> None:
+        """One datagram per step: MAVLink frames may share a UDP datagram, and each sendto
+        costs more than packing."""
+        if self.fc_address is not None:
+            self.hil.send_bytes(b"".join(packets), self.fc_address)
+
+    def _obtain_controls(self, time_usec: int, packets) -> None:
+        opts = self.options
+        if self.lockstep:
+            controls = self._wait_for_controls(time_usec, packets, opts.lockstep_timeout_s)
+            if controls is None and not self._stop:
+                self.lockstep = False
+                self.u = np.zeros(4)
+                self.stats.lockstep_losses += 1
+                self._statustext("SITL: flight controller silent, brakes released",
+                                 mavlink.MAV_SEVERITY_WARNING)
+        elif opts.free_run:
+            self._heard_controls = False
+            self._poll(0.0, time_usec)
+            self.lockstep = self._heard_controls  # from the next step on
+        else:
+            controls = self._wait_for_controls(time_usec, packets, None)
+            self.lockstep = controls is not None
+
+    def _wait_for_controls(self, time_usec: int, packets, timeout_s):
+        """The answer to step time_usec, resending `packets`; None on timeout or stop."""
+        now = time.monotonic()
+        deadline = None if timeout_s is None else now + timeout_s
+        next_resend = now + self.options.resend_s
+        next_beat = now + 1.0
+        while not self._stop:
+            now = time.monotonic()
+            controls = self._poll(max(0.0, min(next_resend, next_beat) - now), time_usec)
+            if controls is not None:
+                return controls
+            now = time.monotonic()
+            if deadline is not None and now >= deadline:
+                return None
+            if now >= next_resend:
+                next_resend = now + self.options.resend_s
+                if self.fc_address is not None:
+                    self.stats.resends += 1
+                    self._send_to_fc(packets)
+            if now >= next_beat:  # keep the truth stream alive while the clock is held
+                next_beat = now + 1.0
+                self.truth_link.send(self._heartbeat())
+        return None
+
+    def _poll(self, timeout_s: float, time_usec: int):
+        """Handles whatever arrives on both sockets within timeout_s; returns matching controls."""
+        ready, _, _ = select.select([self.hil.sock, self.truth_link.sock], [], [], timeout_s)
+        if self.truth_link.sock in ready:
+            self._apply_sim_params(self.stream.handle(self.truth_link.receive()))
+        if self.hil.sock not in ready:
+            return None
+        answer = None
+        for msg, address, _ in self.hil.receive():
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
+                self.fc_address = address
+            elif kind == "HIL_ACTUATOR_CONTROLS":
+                self.fc_address = address
+                self._heard_controls = True
+                controls = decode_controls(msg)
+                if controls.time_usec != time_usec:
+                    self.stats.stale_controls += 1
+                    continue
+                self._note_clamped(controls.clamped)
+                self.u = controls.brakes_nm
+                answer = controls
+        return answer
+
+    def _note_clamped(self, clamped: int) -> None:
+        if clamped:
+            self.stats.clamped_controls += 1
+            if not self._reported_clamp:
+                self._reported_clamp = True
+                self._statustext("SITL: actuator controls outside [-1, 0] clamped",
+                                 mavlink.MAV_SEVERITY_WARNING)
+
+    def _apply_sim_params(self, changed: dict) -> None:
+        if changed:
+            speed, direction = self.stream.wind
+            self.wind = wind_vector(speed, direction)
+
+    def _statustext(self, text: str, severity: int) -> None:
+        msg = self.hil.mav.statustext_encode(severity, text.encode()[:50])
+        if self.fc_address is not None:
+            self.hil.send(msg, self.fc_address)
+        self.stream._send(msg)
+
+    def close(self) -> None:
+        self.hil.close()
+        self.truth_link.close()
+
+
+def stats_json(stats: SitlStats) -> str:
+    data = asdict(stats)
+    data["real_time_factor"] = stats.real_time_factor
+    data["lockstep_real_time_factor"] = stats.lockstep_real_time_factor
+    return json.dumps(data)
+
+
+def install_signal_handlers(sitl: Sitl) -> None:
+    """SIGINT and SIGTERM end the loop cleanly (stats written, sockets closed)."""
+    signal.signal(signal.SIGINT, sitl.stop)
+    signal.signal(signal.SIGTERM, sitl.stop)
+
+
+def report(stats: SitlStats, stream=sys.stderr) -> None:
+    print(f"autogyro-sitl: {stats.sim_time_s:.2f} s simulated in {stats.wall_time_s:.2f} s "
+          f"({stats.real_time_factor:.1f}x; {stats.lockstep_real_time_factor:.1f}x in lockstep), "
+          f"{stats.lockstep_steps} lockstep steps, "
+          f"{stats.resends} resends, {stats.lockstep_losses} lockstep losses, "
+          f"{stats.overruns} overruns, max lag {stats.max_lag_s * 1000:.2f} ms"
+          + (f", DIVERGED: {stats.diverged}" if stats.diverged else ""), file=stream)
