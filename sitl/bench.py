@@ -111,6 +111,43 @@ def step_size_table(rows) -> str:
     return "\n".join(lines)
 
 
+def _free_udp_ports(n: int) -> list[int]:
+    import socket
+
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+def run_link_benchmark(sim_seconds: float, speed: str) -> dict:
+    """SITL and the minimal flight controller as real processes on loopback; the SITL's stats."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    hil, truth = _free_udp_ports(2)
+    with tempfile.TemporaryDirectory() as tmp:
+        stats = f"{tmp}/stats.json"
+        fc = subprocess.Popen([sys.executable, "-m", "sitl.minimal_fc", "--sitl-port", str(hil)],
+                              stderr=subprocess.DEVNULL)
+        try:
+            sitl = subprocess.run([sys.executable, "-m", "sitl", "--hil-port", str(hil),
+                                   "--truth-port", str(truth), "--speed", speed, "--duration",
+                                   str(sim_seconds), "--stats", stats],
+                                  capture_output=True, text=True)
+        finally:
+            fc.wait(timeout=30)
+        if sitl.returncode != 0:
+            raise SystemExit(f"autogyro bench: the SITL failed: {sitl.stderr.strip()}")
+        with open(stats) as f:
+            return json.load(f)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dt", type=float, default=DEFAULT_DT_S * 1000.0, metavar="MS",
                         help="integration step in milliseconds (default: %(default)g)")
@@ -119,6 +156,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeats", type=int, default=3,
                         help="timed repeats; the best is reported (default: %(default)d)")
     parser.add_argument("--params", metavar="FILE", help="TOML parameter file (default: built-in)")
+    parser.add_argument("--lockstep", type=float, metavar="S", nargs="?", const=20.0,
+                        help="also time the SITL in lockstep with a minimal flight controller "
+                             "answering every HIL_SENSOR at 250 Hz, for S simulated s (20)")
+    parser.add_argument("--realtime", type=float, metavar="S", nargs="?", const=60.0,
+                        help="also run the SITL in real time for S s and report the largest gap "
+                             "between simulated and wall time (60)")
     parser.add_argument("--step-study", action="store_true",
                         help="also print the step-size study (error vs step against solve_ivp)")
 
@@ -132,6 +175,14 @@ def main(args: argparse.Namespace) -> int:
               "solve_ivp DOP853 (rtol = atol = 1e-11)")
         print(step_size_table(step_study_rows()))
         print()
+    if args.realtime:
+        rt = run_link_benchmark(args.realtime, "1")
+        print(f"SITL real time: {rt['sim_time_s']:.1f} s, largest gap between simulated and "
+              f"wall time {rt['max_gap_s'] * 1000:.2f} ms, {rt['overruns']} overruns")
+    if args.lockstep:
+        ls = run_link_benchmark(args.lockstep, "max")
+        print(f"SITL lockstep: {ls['lockstep_real_time_factor']:.1f}x real time "
+              f"({ls['lockstep_steps']} HIL_SENSOR/HIL_ACTUATOR_CONTROLS exchanges at 250 Hz)")
     result = run_benchmark(args.dt / 1000.0, args.seconds, args.repeats, params=params)
     print(f"state derivative: {result.us_per_derivative:.1f} us per evaluation "
           f"({result.inflow_passes:.1f} blade-element passes over the 4 rotors)")

@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from .link import PortInUseError
-from .model.model import DivergenceError
 from .model.params import ParameterError, VehicleParams, load_params
 from .model.trim import TrimError, trim
 from .process import HIL_PORT, TRUTH_PORT, Sitl, SitlOptions, install_signal_handlers, report, \

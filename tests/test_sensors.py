@@ -20,7 +20,8 @@ from sitl.truth import Truth
 
 G = 9.81
 EARTH_RADIUS_M = 6378137.0
-QUIET_IMU = ImuParams(accel_noise_density_m_s2_per_rt_hz=0.0, gyro_noise_density_rad_s_per_rt_hz=0.0,
+QUIET_IMU = ImuParams(accel_noise_density_m_s2_per_rt_hz=0.0,
+                      gyro_noise_density_rad_s_per_rt_hz=0.0,
                       accel_bias_random_walk_m_s2_per_rt_s=0.0,
                       gyro_bias_random_walk_rad_s_per_rt_s=0.0, accel_turn_on_bias_sigma_m_s2=0.0,
                       gyro_turn_on_bias_sigma_rad_s=0.0)
@@ -106,8 +107,9 @@ def test_imu_white_noise_std_is_density_times_root_rate():
     n = 20000
     accel, gyro = imu_series(make_truth(omega=(0.05, 0.0, -0.02)), WHITE_IMU, n, seed=7)
     root_rate = math.sqrt(WHITE_IMU.rate_hz)
-    for data, mean, density in [(accel, [0, 0, -G], WHITE_IMU.accel_noise_density_m_s2_per_rt_hz),
-                                (gyro, [-0.05, 0, 0.02], WHITE_IMU.gyro_noise_density_rad_s_per_rt_hz)]:
+    cases = [(accel, [0, 0, -G], WHITE_IMU.accel_noise_density_m_s2_per_rt_hz),
+             (gyro, [-0.05, 0, 0.02], WHITE_IMU.gyro_noise_density_rad_s_per_rt_hz)]
+    for data, mean, density in cases:
         sigma = density * root_rate
         np.testing.assert_allclose(data.std(axis=0, ddof=1), sigma, rtol=0.03)
         assert np.all(np.abs(data.mean(axis=0) - mean) < 4 * sigma / math.sqrt(n))
@@ -145,8 +147,8 @@ def test_bias_random_walk_variance_grows_linearly_with_steps():
         rng, state = np.random.default_rng(seed), ZERO_STATE
         for _ in range(10):
             _, state = imu_sample(truth, params, state, rng, dt_s=dt)
-        ends.append(state.gyro_bias_frd_rad_s)
-    assert np.var(ends) / (10 * 2e-4 ** 2 * dt) == pytest.approx(1.0, rel=0.15)
+        ends.append(np.r_[state.accel_bias_frd_m_s2 / 3e-3, state.gyro_bias_frd_rad_s / 2e-4])
+    assert np.var(ends) / (10 * dt) == pytest.approx(1.0, rel=0.12)
 
 
 def test_turn_on_bias_is_drawn_once_with_its_sigma():
@@ -197,7 +199,8 @@ def test_magnetometer_rotation_keeps_magnitude_and_noise_std():
     params, rng = MagnetometerParams(), np.random.default_rng(3)
     samples = np.array([mag_sample(truth, params, rng).field_frd_gauss for _ in range(20000)])
     np.testing.assert_allclose(samples.std(axis=0, ddof=1), params.noise_sigma_gauss, rtol=0.03)
-    assert np.all(np.abs(samples.mean(axis=0) - clean) < 4 * params.noise_sigma_gauss / math.sqrt(20000))
+    bound = 4 * params.noise_sigma_gauss / math.sqrt(20000)
+    assert np.all(np.abs(samples.mean(axis=0) - clean) < bound)
 
 
 # --- barometer -----------------------------------------------------------------------------------
@@ -411,7 +414,8 @@ def test_suite_gps_outage_changes_only_the_gps():
 
 def test_defaults_name_their_part_class():
     p = SensorParams()
-    assert (p.imu.rate_hz, p.magnetometer.rate_hz, p.barometer.rate_hz, p.gps.rate_hz) == (250, 100, 50, 10)
+    rates = (p.imu.rate_hz, p.magnetometer.rate_hz, p.barometer.rate_hz, p.gps.rate_hz)
+    assert rates == (250, 100, 50, 10)
     assert p.imu.gyro_noise_density_rad_s_per_rt_hz == pytest.approx(math.radians(0.014), rel=0.03)
     assert (p.gps.home_lat_deg, p.gps.home_lon_deg, p.gps.home_alt_m) == (28.6024, -81.2001, 30.0)
     rows = describe_sensor_params()
@@ -439,7 +443,8 @@ def test_sensor_params_from_dict_validates():
     with pytest.raises(ParameterError, match=r"\[gps\] home_lat_deg = 95 deg is out of range "
                                              r"\[-89, 89\]"):
         sensor_params_from_dict({"gps": {"home_lat_deg": 95}})
-    with pytest.raises(ParameterError, match=r"\[barometer\] noise_sigma_pa = -1\.0 Pa is out of range"):
+    with pytest.raises(ParameterError,
+                       match=r"\[barometer\] noise_sigma_pa = -1\.0 Pa is out of range"):
         BarometerParams(noise_sigma_pa=-1.0)
     with pytest.raises(ParameterError, match="expected a number"):
         sensor_params_from_dict({"magnetometer": {"noise_sigma_gauss": "small"}})

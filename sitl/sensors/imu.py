@@ -49,7 +49,8 @@ class ImuReading:
 
 def specific_force_frd(truth, gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> np.ndarray:
     """Error-free accelerometer reading (m/s^2, FRD): to_frd(C_f (a - (0, 0, -g)))."""
-    f_inertial = np.asarray(truth.acceleration_m_s2, dtype=float) - np.array([0.0, 0.0, -gravity_m_s2])
+    g_vec = np.array([0.0, 0.0, -gravity_m_s2])
+    f_inertial = np.asarray(truth.acceleration_m_s2, dtype=float) - g_vec
     return to_frd(np.asarray(truth.c_f, dtype=float) @ f_inertial)
 
 
@@ -83,8 +84,10 @@ def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generat
         raise ValueError(f"dt_s = {dt_s!r} s must be > 0")
     z = rng.standard_normal(12)
     root_dt = math.sqrt(dt)
-    accel_bias = state.accel_bias_frd_m_s2 + params.accel_bias_random_walk_m_s2_per_rt_s * root_dt * z[6:9]
-    gyro_bias = state.gyro_bias_frd_rad_s + params.gyro_bias_random_walk_rad_s_per_rt_s * root_dt * z[9:12]
+    accel_bias = (state.accel_bias_frd_m_s2
+                  + params.accel_bias_random_walk_m_s2_per_rt_s * root_dt * z[6:9])
+    gyro_bias = (state.gyro_bias_frd_rad_s
+                 + params.gyro_bias_random_walk_rad_s_per_rt_s * root_dt * z[9:12])
     accel = (specific_force_frd(truth, gravity_m_s2) + accel_bias
              + params.accel_noise_density_m_s2_per_rt_hz / root_dt * z[0:3])
     gyro = (body_rate_frd(truth) + gyro_bias

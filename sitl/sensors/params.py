@@ -82,7 +82,8 @@ class ImuParams:
     accel_turn_on_bias_sigma_m_s2: float = _param(
         0.02, "m/s^2", 0.0, 10.0, BMI088, "per-axis turn-on accel bias after calibration (~2 mg)")
     gyro_turn_on_bias_sigma_rad_s: float = _param(
-        1.0e-3, "rad/s", 0.0, 1.0, BMI088, "per-axis turn-on gyro bias after calibration (~0.06 deg/s)")
+        1.0e-3, "rad/s", 0.0, 1.0, BMI088,
+        "per-axis turn-on gyro bias after calibration (~0.06 deg/s)")
     accel_range_m_s2: float = _param(24 * 9.80665, "m/s^2", 1.0, 2000.0, BMI088,
                                      "accelerometer full scale (+-24 g); readings clip here")
     gyro_range_rad_s: float = _param(math.radians(2000.0), "rad/s", 0.1, 100.0, BMI088,
@@ -104,7 +105,8 @@ class MagnetometerParams:
     rate_hz: int = _param(100, "Hz", 1, 8000, AK09916, "sample rate")
     noise_sigma_gauss: float = _param(0.003, "gauss", 0.0, 1.0, AK09916,
                                       "per-axis white noise per sample (~0.3 uT)")
-    earth_field_north_gauss: float = _param(0.245, "gauss", -1.0, 1.0, WMM_UCF, "earth field, north")
+    earth_field_north_gauss: float = _param(0.245, "gauss", -1.0, 1.0, WMM_UCF,
+                                            "earth field, north")
     earth_field_east_gauss: float = _param(-0.030, "gauss", -1.0, 1.0, WMM_UCF, "earth field, east")
     earth_field_down_gauss: float = _param(0.394, "gauss", -1.0, 1.0, WMM_UCF, "earth field, down")
 
@@ -201,6 +203,6 @@ def sensor_params_from_dict(data: Mapping[str, Any],
 
 
 def describe_sensor_params() -> list[dict[str, Any]]:
-    """One row per parameter (section, name, default, unit, range, source, doc) for docs and tests."""
+    """One row per parameter (section, name, default, unit, range, source, doc)."""
     return [{"section": section, "name": f.name, "default": f.default, **f.metadata}
             for section, cls in SENSOR_SECTIONS.items() for f in fields(cls)]

@@ -52,7 +52,8 @@ class SensorSchedule:
     def __post_init__(self) -> None:
         r_phys = self.physics_rate_hz
         if isinstance(r_phys, bool) or not isinstance(r_phys, int) or r_phys < 1:
-            raise ParameterError(f"physics_rate_hz = {r_phys!r}: expected a whole number of Hz >= 1")
+            raise ParameterError(f"physics_rate_hz = {r_phys!r}: expected a whole number of "
+                                 f"Hz >= 1")
         for section, rate in self.rates_hz.items():
             where = f"[{section}] rate_hz = {rate} Hz"
             if rate > r_phys:

@@ -1,0 +1,65 @@
+"""Starting real SITL and flight-controller processes on free loopback ports, for the tests."""
+
+from __future__ import annotations
+
+import json
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def free_ports(n: int) -> list[int]:
+    """n UDP ports free right now (bound once and released; the OS does not reuse them soon)."""
+    socks = []
+    for _ in range(n):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        socks.append(s)
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+def start_sitl(hil_port: int, truth_port: int, *args: str, ready_timeout: float = 120.0):
+    """Starts `python -m sitl` and waits for its ready line; returns the Popen."""
+    proc = subprocess.Popen([sys.executable, "-m", "sitl", "--hil-port", str(hil_port),
+                             "--truth-port", str(truth_port), *args], cwd=ROOT,
+                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + ready_timeout
+    seen = []
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        if line.startswith("autogyro-sitl: ready"):
+            return proc
+        seen.append(line)
+        if not line and proc.poll() is not None:
+            raise RuntimeError(f"SITL exited {proc.returncode}: {''.join(seen)}")
+    proc.kill()
+    raise RuntimeError("SITL did not become ready")
+
+
+def start_minimal_fc(hil_port: int, *args: str):
+    return subprocess.Popen([sys.executable, "-m", "sitl.minimal_fc", "--sitl-port",
+                             str(hil_port), *args], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+
+
+def finish(proc, timeout: float = 120.0) -> tuple[int, str]:
+    _, err = proc.communicate(timeout=timeout)
+    return proc.returncode, err
+
+
+def run_pair(tmp_path: Path, name: str, sitl_args=(), fc_args=()) -> dict:
+    """SITL (--speed max unless given) with the minimal FC; returns the SITL's stats."""
+    hil, truth = free_ports(2)
+    stats = tmp_path / f"{name}.json"
+    fc = start_minimal_fc(hil, *fc_args)
+    sitl = start_sitl(hil, truth, "--stats", str(stats), *sitl_args)
+    code, err = finish(sitl)
+    finish(fc)
+    assert code == 0, err
+    return json.loads(stats.read_text())

@@ -1,0 +1,154 @@
+"""The SITL process with real UDP sockets and a real second process (the minimal FC)."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import socket
+import time
+
+import numpy as np
+import pytest
+
+from sitl.link import MavlinkEndpoint
+from tests.sitl_harness import finish, free_ports, run_pair, start_minimal_fc, start_sitl
+
+DURATION = "2"  # simulated seconds: 500 lockstep steps at 250 Hz
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    return run_pair(tmp_path_factory.mktemp("base"), "base",
+                    ("--speed", "max", "--duration", DURATION, "--seed", "7"))
+
+
+def test_hil_exchange_runs_in_lockstep(baseline):
+    assert baseline["steps"] == 500 and baseline["lockstep_steps"] == 500
+    assert baseline["diverged"] is None
+    assert baseline["lockstep_losses"] == 0 and baseline["stale_controls"] == 0
+
+
+def test_same_trajectory_at_max_and_at_speed_4(tmp_path, baseline):
+    paced = run_pair(tmp_path, "paced", ("--speed", "4", "--duration", DURATION, "--seed", "7"))
+    np.testing.assert_array_equal(paced["final_state"], baseline["final_state"])
+    assert paced["wall_time_s"] >= 0.5  # 2 s at 4x really took real time
+
+
+def test_the_seed_matters(tmp_path, baseline):
+    other = run_pair(tmp_path, "other", ("--speed", "max", "--duration", DURATION, "--seed", "8"))
+    assert other["final_state"] != baseline["final_state"]
+
+
+def test_dropped_packets_cost_resends_not_the_trajectory(tmp_path, baseline):
+    lossy = run_pair(tmp_path, "lossy", ("--speed", "max", "--duration", DURATION, "--seed", "7"),
+                     ("--drop", "0.1", "--seed", "3"))
+    assert lossy["resends"] > 20  # ~19 % of the steps lose a packet one way or the other
+    assert lossy["lockstep_losses"] == 0
+    np.testing.assert_array_equal(lossy["final_state"], baseline["final_state"])
+
+
+def _truth_listener(port):
+    return MavlinkEndpoint(bind_port=port, system_id=255, component_id=190)
+
+
+def _collect(link, seconds, until=None):
+    found = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        found += link.receive(0.05)
+        if until and until(found):
+            break
+    return found
+
+
+def test_truth_stream_in_mavlink_convention(tmp_path):
+    hil, truth = free_ports(2)
+    listener = _truth_listener(truth)
+    fc = start_minimal_fc(hil)
+    sitl = start_sitl(hil, truth, "--speed", "max", "--duration", DURATION)
+    messages = _collect(listener, 60, lambda m: sitl.poll() is not None)
+    messages += _collect(listener, 0.3)
+    finish(sitl)
+    finish(fc)
+    listener.close()
+    kinds = {}
+    for msg, _, _ in messages:
+        kinds.setdefault(msg.get_type(), []).append(msg)
+    for kind in ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT",
+                 "GLOBAL_POSITION_INT"):
+        assert kind in kinds, kind
+    att = kinds["ATTITUDE"][-1]
+    assert math.degrees(att.pitch) == pytest.approx(4.5, abs=0.5)  # nose up = +beta
+    assert abs(math.degrees(att.roll)) < 0.5
+    pos = kinds["LOCAL_POSITION_NED"][-1]
+    assert pos.x < -300.0  # downwind of the anchor = south = negative north
+    assert pos.z < -800.0  # up is negative down
+    values = {m.name: m.value for m in kinds["NAMED_VALUE_FLOAT"]}
+    assert 10.0 < values["OMEGA_A"] < 20.0 and values["TETHER_T"] > 100.0
+    assert len(kinds["ATTITUDE"]) >= 90  # 50 Hz of simulated time
+
+
+def _param_exchange(link, address, name, value=None):
+    if value is None:
+        link.send(link.mav.param_request_read_encode(1, 51, name.encode(), -1), address)
+    else:
+        link.send(link.mav.param_set_encode(1, 51, name.encode(), value, 9), address)
+    found = _collect(link, 5, lambda m: any(x.get_type() == "PARAM_VALUE" for x, _, _ in m))
+    return [m for m, _, _ in found if m.get_type() == "PARAM_VALUE"][-1]
+
+
+def test_sim_parameters_change_the_wind(tmp_path, baseline):
+    hil, truth = free_ports(2)
+    gcs = _truth_listener(truth)
+    fc = start_minimal_fc(hil)
+    stats = tmp_path / "wind.json"
+    sitl = start_sitl(hil, truth, "--speed", "1", "--duration", "3", "--seed", "7",
+                      "--stats", str(stats))
+    first = _collect(gcs, 10, lambda m: bool(m))
+    address = first[0][1]
+    assert _param_exchange(gcs, address, "SIM_WIND_SPD").param_value == pytest.approx(10.0)
+    refused = _param_exchange(gcs, address, "SIM_WIND_SPD", 100.0)
+    assert refused.param_value == pytest.approx(10.0)  # out of range: unchanged
+    accepted = _param_exchange(gcs, address, "SIM_WIND_SPD", 13.0)
+    assert accepted.param_value == pytest.approx(13.0)
+    code, err = finish(sitl)
+    finish(fc)
+    gcs.close()
+    assert code == 0, err
+    result = json.loads(stats.read_text())
+    assert result["rejected_param_sets"] == 1
+    final = np.array(result["final_state"])
+    # More wind, faster rotors than in the unchanged run (which ended at t = 2 s, rotors ~14.6).
+    assert np.mean(np.abs(final[26 + np.array([6, 11, 16, 21])])) > \
+        np.mean(np.abs(np.array(baseline["final_state"])[26 + np.array([6, 11, 16, 21])])) + 0.05
+
+
+def test_real_time_pacing_tracks_the_wall_clock(tmp_path):
+    stats = run_pair(tmp_path, "rt", ("--speed", "1", "--duration", "3"))
+    assert stats["max_gap_s"] < 0.010
+    assert stats["wall_time_s"] > 2.9
+
+
+def test_taken_port_is_a_clear_error():
+    hil, truth = free_ports(2)
+    squatter = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    squatter.bind(("127.0.0.1", hil))
+    try:
+        with pytest.raises(RuntimeError, match=f"UDP port {hil} on 127.0.0.1 is already in use"):
+            start_sitl(hil, truth, "--duration", "1")
+    finally:
+        squatter.close()
+
+
+def test_sigterm_stops_cleanly(tmp_path):
+    hil, truth = free_ports(2)
+    stats = tmp_path / "term.json"
+    fc = start_minimal_fc(hil)
+    sitl = start_sitl(hil, truth, "--speed", "1", "--stats", str(stats))
+    time.sleep(1.5)
+    sitl.send_signal(signal.SIGTERM)
+    code, err = finish(sitl, timeout=20)
+    finish(fc)
+    assert code == 0, err
+    assert json.loads(stats.read_text())["sim_time_s"] > 0.5
