@@ -152,3 +152,44 @@ def test_sigterm_stops_cleanly(tmp_path):
     finish(fc)
     assert code == 0, err
     assert json.loads(stats.read_text())["sim_time_s"] > 0.5
+
+
+def test_hil_messages_and_clamped_controls(tmp_path):
+    """A flight controller written here (real socket) sees the whole HIL surface; answering
+    with out-of-range controls gets them clamped, counted, and reported once."""
+    from sitl.hil import encode_controls
+
+    hil, truth = free_ports(2)
+    fc = MavlinkEndpoint(remote=("127.0.0.1", hil), system_id=1, component_id=1)
+    gcs = _truth_listener(truth)
+    stats = tmp_path / "clamp.json"
+    sitl = start_sitl(hil, truth, "--speed", "max", "--duration", "1", "--stats", str(stats))
+    fc.send(fc.mav.heartbeat_encode(18, 8, 0, 0, 4))
+    seen = {}
+    sensors = []
+    while sitl.poll() is None:
+        for msg, _, _ in fc.receive(0.05):
+            kind = msg.get_type()
+            seen[kind] = seen.get(kind, 0) + 1
+            if kind == "HIL_SENSOR":
+                sensors.append(msg)
+                bad = [0.5, -2.0, float("nan"), -0.5] if len(sensors) % 2 else [-0.4, 0, 0, 0]
+                fc.send(encode_controls(fc.mav, msg.time_usec, bad))
+            if kind == "HEARTBEAT":
+                assert msg.get_srcComponent() != 1
+    texts = [m.text for m, _, _ in _collect(gcs, 0.5) if m.get_type() == "STATUSTEXT"]
+    fc.close()
+    gcs.close()
+    code, err = finish(sitl)
+    assert code == 0, err
+    result = json.loads(stats.read_text())
+    assert seen["HIL_SENSOR"] >= 250 and seen.get("HIL_GPS", 0) >= 10
+    assert seen.get("HIL_STATE_QUATERNION", 0) >= 50 and seen.get("HEARTBEAT", 0) >= 1
+    times = [m.time_usec for m in sensors]
+    assert times[:3] == [0, 4000, 8000]  # simulation time, 250 Hz
+    assert sensors[0].fields_updated & 0x3F == 0x3F  # accel and gyro every step
+    assert any(m.fields_updated & 0x1C0 for m in sensors)  # magnetometer at its rate
+    level = np.array([[m.xacc, m.yacc, m.zacc] for m in sensors]).mean(axis=0)
+    assert level[2] < -9.0  # FRD: gravity reads "up" = negative down
+    assert result["clamped_controls"] >= 100
+    assert sum("clamped" in t for t in texts) == 1  # reported once, not per message
