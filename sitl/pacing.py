@@ -25,6 +25,10 @@ class Pacer:
     _wall0: float | None = field(default=None, repr=False)
     _sim0: float = 0.0
 
+    @property
+    def started(self) -> bool:
+        return self._wall0 is not None
+
     def restart(self, sim_t: float) -> None:
         """Anchors the schedule: sim_t is due now."""
         self._wall0 = self.clock()

@@ -158,7 +158,7 @@ class Sitl:
             if self._stop:
                 break
             pacer = lock_pacer if self.lockstep else free_pacer
-            if self.lockstep != was_lockstep or pacer._wall0 is None:
+            if self.lockstep != was_lockstep or not pacer.started:
                 pacer.restart(t)
             pacer.wait_until(t + dt, dt)
             try:
@@ -300,7 +300,7 @@ class Sitl:
         msg = self.hil.mav.statustext_encode(severity, text.encode()[:50])
         if self.fc_address is not None:
             self.hil.send(msg, self.fc_address)
-        self.stream._send(msg)
+        self.stream.send(msg)
 
     def close(self) -> None:
         self.hil.close()

@@ -52,14 +52,14 @@ class TruthStream:
         self.listeners: set = set()
         self._next = {"attitude": 0.0, "position": 0.0, "values": 0.0, "heartbeat": 0.0}
         self.rejected_param_sets = 0
-        self._batch = None
 
     @property
     def wind(self) -> tuple[float, float]:
         """(speed m/s, model direction deg) as the parameters now say."""
         return self.values["SIM_WIND_SPD"], model_direction_deg(self.values["SIM_WIND_DIR"])
 
-    def _send(self, msg) -> None:
+    def send(self, msg) -> None:
+        """Sends one message (e.g. a STATUSTEXT) to every listener now."""
         self._send_bytes(msg.pack(self.endpoint.mav))
 
     def _send_bytes(self, buf: bytes) -> None:
@@ -77,39 +77,36 @@ class TruthStream:
 
     def publish(self, truth: Truth) -> None:
         """Sends what is due at truth.t_s, in one datagram."""
-        self._batch = []
-        self._collect(truth)
-        if self._batch:
-            self._send_bytes(b"".join(self._batch))
-        self._batch = None
+        due = self._due_messages(truth)
+        if due:
+            self._send_bytes(b"".join(msg.pack(self.endpoint.mav) for msg in due))
 
-    def _queue(self, msg) -> None:
-        self._batch.append(msg.pack(self.endpoint.mav))
-
-    def _collect(self, truth: Truth) -> None:
+    def _due_messages(self, truth: Truth) -> list:
         t = truth.t_s
+        due = []
         boot_ms = int(round(t * 1000.0)) & 0xFFFFFFFF
         mav = self.endpoint.mav
         if self._due("heartbeat", t, self.rates.heartbeat_hz):
-            self._queue(mav.heartbeat_encode(mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_INVALID,
+            due.append(mav.heartbeat_encode(mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_INVALID,
                                             0, 0, mavlink.MAV_STATE_ACTIVE))
         if self._due("attitude", t, self.rates.attitude_hz):
             roll, pitch, yaw = conventions.euler_from_model(*truth.attitude_rad)
             p, q, r = conventions.to_frd(truth.omega_body_rad_s)
-            self._queue(mav.attitude_encode(boot_ms, roll, pitch, yaw, p, q, r))
+            due.append(mav.attitude_encode(boot_ms, roll, pitch, yaw, p, q, r))
         if self._due("position", t, self.rates.position_hz):
             n, e, d = conventions.to_ned(truth.position_m)
             vn, ve, vd = conventions.to_ned(truth.velocity_m_s)
-            self._queue(mav.local_position_ned_encode(boot_ms, n, e, d, vn, ve, vd))
+            due.append(mav.local_position_ned_encode(boot_ms, n, e, d, vn, ve, vd))
             lat, lon, alt = conventions.geodetic_from_ned(n, e, d, *self.home)
             yaw = conventions.euler_from_model(*truth.attitude_rad)[2]
-            self._queue(mav.global_position_int_encode(
+            due.append(mav.global_position_int_encode(
                 boot_ms, int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
                 int(round(-d * 1000)), int(round(vn * 100)), int(round(ve * 100)),
                 int(round(vd * 100)), int(round(math.degrees(yaw) % 360 * 100))))
         if self._due("values", t, self.rates.values_hz):
             for name, value in truth.named_values().items():
-                self._queue(mav.named_value_float_encode(boot_ms, name.encode(), float(value)))
+                due.append(mav.named_value_float_encode(boot_ms, name.encode(), float(value)))
+        return due
 
     def handle(self, messages) -> dict:
         """Answers parameter messages; returns the SIM_* values that changed."""
