@@ -13,6 +13,7 @@ import errno
 import os
 import select
 import socket
+import time
 from dataclasses import dataclass, field
 
 os.environ.setdefault("MAVLINK20", "1")
@@ -87,11 +88,18 @@ class MavlinkEndpoint:
         except OSError:  # nobody listening (ICMP port unreachable) or buffer full: UDP drops it
             pass
 
-    def receive(self, timeout_s: float = 0.0) -> list:
+    def receive(self, timeout_s: float = 0.0, spin_s: float = 0.0) -> list:
         """Every message that arrived (waiting up to timeout_s for the first datagram).
 
-        Returns a list of (message, source address, raw datagram) tuples.
+        spin_s > 0 polls without sleeping for that long first: a process woken from select on
+        an idle core answers several times slower than one that never slept (measured here:
+        a UDP round trip of 33 us blocking vs 8 us spinning), which is what lockstep pays for
+        every step. Returns a list of (message, source address, raw datagram) tuples.
         """
+        if spin_s > 0.0 and not self._spin_until_readable(min(spin_s, timeout_s)):
+            timeout_s -= spin_s
+            if timeout_s <= 0.0:
+                return []
         ready, _, _ = select.select([self.sock], [], [], max(0.0, timeout_s))
         if not ready:
             return []
@@ -105,6 +113,13 @@ class MavlinkEndpoint:
                 continue
             messages.extend((msg, address, data) for msg in self._parse(data))
         return messages
+
+    def _spin_until_readable(self, seconds: float) -> bool:
+        end = time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            if select.select([self.sock], [], [], 0.0)[0]:
+                return True
+        return False
 
     def _parse(self, data: bytes) -> list:
         try:

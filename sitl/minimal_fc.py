@@ -22,6 +22,7 @@ from .link import LOOPBACK, MavlinkEndpoint, mavlink
 
 BASE_BRAKES_NM = np.array([-0.41, 0.0, -0.21, -0.21])  # near the trim's steady braking
 PITCH_RATE_GAIN = 2.0  # Nm per rad/s of pitch rate on rotor A
+SPIN_S = 0.002  # poll this long before sleeping (see MavlinkEndpoint.receive)
 
 
 def brakes_for(sensor) -> np.ndarray:
@@ -46,7 +47,7 @@ def serve(sitl_port: int, drop: float, seed: int, idle_exit_s: float, host: str 
             next_beat = now + 1.0
         if replies and now - last_heard > idle_exit_s:
             break
-        for msg, _, _ in link.receive(0.2):
+        for msg, _, _ in link.receive(0.2, spin_s=SPIN_S):
             if msg.get_type() != "HIL_SENSOR":
                 continue
             last_heard = time.monotonic()

@@ -43,6 +43,7 @@ HIL_PORT = 4560
 TRUTH_PORT = 14560
 INSTANCE_PORT_STEP = 10
 TRUTH_QUATERNION_HZ = 50.0
+SPIN_S = 0.002  # lockstep answers usually come within this; polled without sleeping
 
 
 @dataclass(frozen=True)
@@ -260,8 +261,16 @@ class Sitl:
         return None
 
     def _poll(self, timeout_s: float, time_usec: int):
-        """Handles whatever arrives on both sockets within timeout_s; returns matching controls."""
-        ready, _, _ = select.select([self.hil.sock, self.truth_link.sock], [], [], timeout_s)
+        """Handles whatever arrives on both sockets within timeout_s; returns matching controls.
+
+        Polls without sleeping for up to SPIN_S first (see MavlinkEndpoint.receive)."""
+        socks = [self.hil.sock, self.truth_link.sock]
+        ready = []
+        end = time.perf_counter() + min(SPIN_S, timeout_s)
+        while not ready and time.perf_counter() < end:
+            ready = select.select(socks, [], [], 0.0)[0]
+        if not ready:
+            ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - SPIN_S))
         if self.truth_link.sock in ready:
             self._apply_sim_params(self.stream.handle(self.truth_link.receive()))
         if self.hil.sock not in ready:
