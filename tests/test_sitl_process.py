@@ -193,3 +193,25 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     assert level[2] < -9.0  # FRD: gravity reads "up" = negative down
     assert result["clamped_controls"] >= 100
     assert sum("clamped" in t for t in texts) == 1  # reported once, not per message
+
+
+def test_instance_offsets_every_port():
+    from sitl.process import SitlOptions
+
+    opts = SitlOptions(instance=3)
+    assert opts.port(opts.hil_port) == 4590 and opts.port(opts.truth_port) == 14590
+
+
+def test_help_explains_and_bad_options_are_refused():
+    import subprocess
+    import sys
+
+    from tests.sitl_harness import ROOT
+
+    help_text = subprocess.run([sys.executable, "-m", "sitl", "--help"], cwd=ROOT,
+                               capture_output=True, text=True).stdout
+    for option in ("--speed", "--instance", "--seed", "--free-run", "--scenario", "--params"):
+        assert option in help_text
+    bad = subprocess.run([sys.executable, "-m", "sitl", "--speed", "0"], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "--speed '0': must be > 0" in bad.stderr
