@@ -125,9 +125,11 @@ def test_sim_parameters_change_the_wind(tmp_path, baseline):
 
 
 def test_real_time_pacing_tracks_the_wall_clock(tmp_path):
+    """No drift: simulated time stays within a few ms of the wall clock (the 10 ms figure over
+    60 s is `autogyro bench --realtime`'s, on a quiet machine; here other tests may compete)."""
     stats = run_pair(tmp_path, "rt", ("--speed", "1", "--duration", "3"))
-    assert stats["max_gap_s"] < 0.010
-    assert stats["wall_time_s"] > 2.9
+    assert stats["max_gap_s"] < 0.025  # relative sleeps would drift ~0.1 ms a step: 75 ms
+    assert 2.95 < stats["lockstep_wall_s"] < 3.2
 
 
 def test_taken_port_is_a_clear_error():

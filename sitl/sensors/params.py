@@ -68,6 +68,10 @@ class ImuParams:
     +-20 mg and +-1 deg/s) plus a random walk with per-sample step sigma = random_walk * sqrt(dt).
     Random-walk values are typical Allan-variance results for this class (the datasheet gives
     none). Set any sigma to 0 to switch that error off.
+
+    The accelerometer's defaults are those of a unit levelled at the launch pad: no estimator
+    can tell a horizontal accelerometer bias from a tilt in steady flight (even with GPS), so
+    bias / g is the floor of the attitude error (0.004 m/s^2 -> 0.02 deg).
     """
 
     rate_hz: int = _param(250, "Hz", 1, 8000, BMI088, "sample rate (also the default physics rate)")
@@ -76,11 +80,13 @@ class ImuParams:
     gyro_noise_density_rad_s_per_rt_hz: float = _param(
         2.4e-4, "rad/s/sqrt(Hz)", 0.0, 1.0, BMI088, "gyro white noise (0.014 deg/s/sqrt(Hz))")
     accel_bias_random_walk_m_s2_per_rt_s: float = _param(
-        3.0e-4, "m/s^2/sqrt(s)", 0.0, 1.0, BMI088, "accelerometer bias random walk")
+        4.0e-5, "m/s^2/sqrt(s)", 0.0, 1.0, BMI088,
+        "accelerometer bias random walk (4 ug/sqrt(s): bias instability class)")
     gyro_bias_random_walk_rad_s_per_rt_s: float = _param(
         2.0e-5, "rad/s/sqrt(s)", 0.0, 1.0, BMI088, "gyro bias random walk")
     accel_turn_on_bias_sigma_m_s2: float = _param(
-        0.02, "m/s^2", 0.0, 10.0, BMI088, "per-axis turn-on accel bias after calibration (~2 mg)")
+        0.004, "m/s^2", 0.0, 10.0, BMI088,
+        "per-axis accel bias left after the level calibration at launch (~0.4 mg)")
     gyro_turn_on_bias_sigma_rad_s: float = _param(
         1.0e-3, "rad/s", 0.0, 1.0, BMI088,
         "per-axis turn-on gyro bias after calibration (~0.06 deg/s)")
