@@ -16,25 +16,27 @@ from typing import Any, Mapping
 
 
 class ParameterError(ValueError):
-    """A parameter file or override is invalid; the message names the field and the allowed range."""
+    """A parameter file or override is invalid; the message names the field and its range."""
 
 
-def _param(default: float | int, unit: str, low: float, high: float, source: str, doc: str):
+def parameter(default: float | int, unit: str, low: float, high: float, source: str, doc: str):
+    """A dataclass field that carries its unit, allowed range, provenance and meaning."""
     return field(default=default, metadata={"unit": unit, "min": low, "max": high,
                                             "source": source, "doc": doc})
+
 
 
 @dataclass(frozen=True)
 class AirframeParams:
     """The rigid frame and the four hubs (MODEL.md §2)."""
 
-    frame_mass_kg: float = _param(27.2, "kg", 0.1, 1e4, "paper", "frame mass m_f")
-    hub_mass_kg: float = _param(1.0, "kg", 1e-3, 1e3, "paper", "mass of one hub m_h")
-    hub_radius_m: float = _param(0.0762, "m", 0.0, 1.0, "paper",
+    frame_mass_kg: float = parameter(27.2, "kg", 0.1, 1e4, "paper", "frame mass m_f")
+    hub_mass_kg: float = parameter(1.0, "kg", 1e-3, 1e3, "paper", "mass of one hub m_h")
+    hub_radius_m: float = parameter(0.0762, "m", 0.0, 1.0, "paper",
                                  "hub disc radius r_h; also the flap-hinge offset")
-    hub_spacing_m: float = _param(11.754, "m", 0.1, 100.0, "paper",
+    hub_spacing_m: float = parameter(11.754, "m", 0.1, 100.0, "paper",
                                   "distance l between opposite hub centres [assumed: hub layout]")
-    hub_height_m: float = _param(0.03048, "m", -10.0, 10.0, "paper",
+    hub_height_m: float = parameter(0.03048, "m", -10.0, 10.0, "paper",
                                  "height d of the hub centres above C along z2")
 
 
@@ -42,15 +44,15 @@ class AirframeParams:
 class RotorParams:
     """One rotor's blades; all four rotors are identical (lateral ones mirrored)."""
 
-    blade_mass_kg: float = _param(2.5418, "kg", 1e-3, 1e3, "paper",
+    blade_mass_kg: float = parameter(2.5418, "kg", 1e-3, 1e3, "paper",
                                   "mass m_b of one blade, a uniform slender rod")
-    tip_radius_m: float = _param(3.048, "m", 0.1, 50.0, "paper",
+    tip_radius_m: float = parameter(3.048, "m", 0.1, 50.0, "paper",
                                  "rotor radius R: hub axis to blade tip at zero flap")
-    chord_m: float = _param(0.14, "m", 0.01, 1.0, "calibrated",
+    chord_m: float = parameter(0.14, "m", 0.01, 1.0, "calibrated",
                             "blade chord c (provisional, inside MODEL.md §7's flying band)")
-    collective_pitch_deg: float = _param(3.3, "deg", -10.0, 20.0, "calibrated",
+    collective_pitch_deg: float = parameter(3.3, "deg", -10.0, 20.0, "calibrated",
                                          "blade pitch theta_0 (provisional, see chord_m)")
-    elements_per_blade: int = _param(10, "-", 1, 100, "paper",
+    elements_per_blade: int = parameter(10, "-", 1, 100, "paper",
                                      "spanwise blade elements used by the BEMT")
 
 
@@ -58,16 +60,17 @@ class RotorParams:
 class AirfoilParams:
     """NACA 0012 section polar over the full range of angle of attack [assumed]."""
 
-    lift_slope_per_rad: float = _param(5.73, "1/rad", 0.1, 10.0, "assumed",
+    lift_slope_per_rad: float = parameter(5.73, "1/rad", 0.1, 10.0, "assumed",
                                        "attached-flow lift slope a")
-    drag_c0: float = _param(0.0087, "-", 0.0, 1.0, "assumed", "C_d = c0 + c1 alpha + c2 alpha^2")
-    drag_c1: float = _param(-0.0216, "1/rad", -1.0, 1.0, "assumed", "linear drag coefficient c1")
-    drag_c2: float = _param(0.400, "1/rad^2", 0.0, 10.0, "assumed", "quadratic drag coefficient c2")
-    stall_angle_deg: float = _param(12.0, "deg", 2.0, 30.0, "assumed",
+    drag_c0: float = parameter(0.0087, "-", 0.0, 1.0, "assumed", "C_d = c0 + c1 alpha + c2 alpha^2")
+    drag_c1: float = parameter(-0.0216, "1/rad", -1.0, 1.0, "assumed", "linear drag coefficient c1")
+    drag_c2: float = parameter(0.400, "1/rad^2", 0.0, 10.0, "assumed",
+                               "quadratic drag coefficient c2")
+    stall_angle_deg: float = parameter(12.0, "deg", 2.0, 30.0, "assumed",
                                     "angle where the blend to the flat plate is half way")
-    stall_blend_width_deg: float = _param(2.0, "deg", 0.1, 10.0, "assumed",
+    stall_blend_width_deg: float = parameter(2.0, "deg", 0.1, 10.0, "assumed",
                                           "width of the smooth attached-to-flat-plate blend")
-    flat_plate_normal_coefficient: float = _param(1.98, "-", 0.5, 3.0, "assumed",
+    flat_plate_normal_coefficient: float = parameter(1.98, "-", 0.5, 3.0, "assumed",
                                                   "post-stall normal-force coefficient C_N,max")
 
 
@@ -75,21 +78,21 @@ class AirfoilParams:
 class TetherParams:
     """Elastic catenary tether from the ground anchor O to the frame centre C (MODEL.md §5)."""
 
-    length_m: float = _param(1000.0, "m", 1.0, 1e5, "paper", "unstretched tether length l_t")
-    linear_density_kg_per_m: float = _param(0.022, "kg/m", 1e-5, 10.0, "paper",
+    length_m: float = parameter(1000.0, "m", 1.0, 1e5, "paper", "unstretched tether length l_t")
+    linear_density_kg_per_m: float = parameter(0.022, "kg/m", 1e-5, 10.0, "paper",
                                             "mass per unit length sigma_t")
-    axial_stiffness_n: float = _param(4.17e6, "N", 1.0, 1e12, "paper", "axial stiffness EA")
+    axial_stiffness_n: float = parameter(4.17e6, "N", 1.0, 1e12, "paper", "axial stiffness EA")
 
 
 @dataclass(frozen=True)
 class EnvironmentParams:
     """Uniform wind along +X by default, standard air, standard gravity."""
 
-    gravity_m_per_s2: float = _param(9.81, "m/s^2", 0.0, 100.0, "paper", "gravity g")
-    air_density_kg_per_m3: float = _param(1.225, "kg/m^3", 0.0, 10.0, "assumed",
+    gravity_m_per_s2: float = parameter(9.81, "m/s^2", 0.0, 100.0, "paper", "gravity g")
+    air_density_kg_per_m3: float = parameter(1.225, "kg/m^3", 0.0, 10.0, "assumed",
                                           "air density rho (sea level ISA)")
-    wind_speed_m_per_s: float = _param(10.0, "m/s", 0.0, 60.0, "paper", "uniform wind V_w")
-    wind_direction_deg: float = _param(0.0, "deg", -360.0, 360.0, "assumed",
+    wind_speed_m_per_s: float = parameter(10.0, "m/s", 0.0, 60.0, "paper", "uniform wind V_w")
+    wind_direction_deg: float = parameter(0.0, "deg", -360.0, 360.0, "assumed",
                                        "direction the wind blows toward, from +X toward +Y")
 
 
@@ -97,12 +100,13 @@ class EnvironmentParams:
 class LimitParams:
     """Where the integrator declares the run diverged (non-finite states are always fatal)."""
 
-    max_flap_deg: float = _param(45.0, "deg", 1.0, 90.0, "assumed", "largest |theta| before a flap stop")
-    min_rotor_speed_rad_per_s: float = _param(-5.0, "rad/s", -1e3, 0.0, "assumed",
+    max_flap_deg: float = parameter(45.0, "deg", 1.0, 90.0, "assumed",
+                                    "largest |theta| before a flap stop")
+    min_rotor_speed_rad_per_s: float = parameter(-5.0, "rad/s", -1e3, 0.0, "assumed",
                                               "slowest sigma_i psi_dot_i (negative = reversed)")
-    max_rotor_speed_rad_per_s: float = _param(100.0, "rad/s", 1.0, 1e3, "assumed",
+    max_rotor_speed_rad_per_s: float = parameter(100.0, "rad/s", 1.0, 1e3, "assumed",
                                               "fastest sigma_i psi_dot_i (tip near Mach 0.9)")
-    max_tilt_deg: float = _param(80.0, "deg", 1.0, 180.0, "assumed", "largest |xi| or |beta|")
+    max_tilt_deg: float = parameter(80.0, "deg", 1.0, 180.0, "assumed", "largest |xi| or |beta|")
 
 
 @dataclass(frozen=True)
@@ -120,15 +124,17 @@ class VehicleParams:
         check_consistency(self)
 
 
-SECTIONS: dict[str, type] = {f.name: f.default_factory for f in fields(VehicleParams)}  # type: ignore[misc]
+SECTIONS: dict[str, type] = {f.name: f.default_factory  # type: ignore[misc]
+                             for f in fields(VehicleParams)}
 
 
-def _check_value(section: str, name: str, value: Any, meta: Mapping[str, Any], kind: type) -> Any:
+def check_value(section: str, name: str, value: Any, meta: Mapping[str, Any], kind: type) -> Any:
+    """value as `kind` if it is a number within meta's range; else one line naming the field."""
     where = f"[{section}] {name}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{where} = {value!r}: expected a number in {meta['unit']}")
     if kind is int and not float(value).is_integer():
-        raise ParameterError(f"{where} = {value!r}: expected a whole number")
+        raise ParameterError(f"{where} = {value!r}: expected a whole number ({meta['unit']})")
     if not math.isfinite(value) or not meta["min"] <= value <= meta["max"]:
         raise ParameterError(f"{where} = {value!r} {meta['unit']} is out of range "
                              f"[{meta['min']:g}, {meta['max']:g}]")
@@ -144,7 +150,7 @@ def _build_section(section: str, values: Mapping[str, Any]):
     kwargs = {}
     for name, value in values.items():
         kind = int if isinstance(known[name].default, int) else float
-        kwargs[name] = _check_value(section, name, value, known[name].metadata, kind)
+        kwargs[name] = check_value(section, name, value, known[name].metadata, kind)
     return cls(**kwargs)
 
 
@@ -193,7 +199,7 @@ def load_params(path: str | Path) -> VehicleParams:
 
 
 def describe_params() -> list[dict[str, Any]]:
-    """One row per parameter (section, name, default, unit, range, source, doc) for docs and tests."""
+    """One row per parameter (section, name, default, unit, range, source, doc)."""
     rows = []
     for section, cls in SECTIONS.items():
         for f in fields(cls):

@@ -20,7 +20,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Mapping
 
-from sitl.model.params import ParameterError
+from sitl.model.params import ParameterError, check_value
+from sitl.model.params import parameter as _param
 
 __all__ = ["ParameterError", "ImuParams", "MagnetometerParams", "BarometerParams", "GpsParams",
            "SensorParams", "SENSOR_SECTIONS", "sensor_params_from_dict", "describe_sensor_params"]
@@ -34,28 +35,11 @@ M8N = "u-blox NEO-M8N-class GPS"
 UCF = "UCF, Orlando FL (the paper's lab)"
 
 
-def _param(default: float | int, unit: str, low: float, high: float, source: str, doc: str):
-    return field(default=default, metadata={"unit": unit, "min": low, "max": high,
-                                            "source": source, "doc": doc})
-
-
-def _check_value(section: str, name: str, value: Any, meta: Mapping[str, Any], kind: type) -> Any:
-    where = f"[{section}] {name}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{where} = {value!r}: expected a number in {meta['unit']}")
-    if kind is int and not float(value).is_integer():
-        raise ParameterError(f"{where} = {value!r}: expected a whole number ({meta['unit']})")
-    if not math.isfinite(value) or not meta["min"] <= value <= meta["max"]:
-        raise ParameterError(f"{where} = {value!r} {meta['unit']} is out of range "
-                             f"[{meta['min']:g}, {meta['max']:g}]")
-    return kind(value)
-
-
 def _validate(obj: Any, section: str) -> None:
     """Checks every field of a section dataclass against its metadata; normalises int/float."""
     for f in fields(obj):
         kind = int if isinstance(f.default, int) else float
-        object.__setattr__(obj, f.name, _check_value(section, f.name, getattr(obj, f.name),
+        object.__setattr__(obj, f.name, check_value(section, f.name, getattr(obj, f.name),
                                                      f.metadata, kind))
 
 
