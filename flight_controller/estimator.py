@@ -12,6 +12,16 @@ z-y-x Euler angles) and the gyro bias (FRD, rad/s).
 - Magnetometer update: the earth field (NED, gauss) rotated into FRD.
 Innovation, its covariance and the state covariance are exposed for logging and consistency
 checks (NEES).
+
+Known limit (measured, see tests/test_estimator.py): this is an attitude-and-heading filter.
+It treats the accelerometer as a gravity sensor, and that is wrong for a tethered vehicle in
+motion. When the vehicle swings slowly on its tether, the horizontal acceleration a reads as a
+tilt of a / g. With the controller fed the truth the vehicle barely moves, and the estimate holds
+to 0.04-0.11 deg RMS. With the controller fed this estimate, the estimate lags and biases the
+slow swinging mode (about 1 deg RMS), and it does so even with noise-free sensors. The fix is a
+full INS filter: the accelerometer as the input driving velocity and position, and GPS velocity
+and position as the measurements, so the vehicle's acceleration is estimated rather than
+mistaken for tilt.
 """
 
 from __future__ import annotations
