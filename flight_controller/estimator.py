@@ -1,27 +1,24 @@
-"""Attitude estimator: an extended Kalman filter (filterpy) on the IMU and magnetometer.
+"""State estimator: an extended Kalman filter (filterpy) that is an inertial navigator.
 
-State (MAVLink convention, the flight controller's world): roll, pitch, yaw (rad; NED -> FRD
-z-y-x Euler angles) and the gyro bias (FRD, rad/s).
-- Predict, every IMU sample: Euler-angle kinematics driven by the bias-corrected gyro. Process
-  noise from the gyro's angle random walk and bias random walk (continuous densities x dt).
-- Accelerometer update: the specific force of an unaccelerated body, g (sin th, -sin ph cos th,
-  -cos ph cos th). A tethered autogyro is not unaccelerated: blade passage shakes it at 4/rev and
-  the tether and gusts accelerate it. So the measurement noise is the sensor's plus an
-  `accel_dynamic_sigma` for that motion, inflated further by how far |f| is from g (a sample
-  taken while accelerating hard says little about gravity's direction).
-- Magnetometer update: the earth field (NED, gauss) rotated into FRD.
-Innovation, its covariance and the state covariance are exposed for logging and consistency
-checks (NEES).
+A tethered autogyro is never unaccelerated: it swings slowly on its tether and the blades shake
+it at 4/rev, so an accelerometer is not a gravity sensor here (a horizontal acceleration a reads
+as a tilt of a / g). An attitude-and-heading filter that assumed otherwise was measured to lag and
+bias the slow swinging mode by about 1 deg when the controller flew on it, even with perfect
+sensors. So the accelerometer drives the velocity instead, and GPS, barometer and magnetometer
+are the measurements:
 
-Known limit (measured, see tests/test_estimator.py): this is an attitude-and-heading filter.
-It treats the accelerometer as a gravity sensor, and that is wrong for a tethered vehicle in
-motion. When the vehicle swings slowly on its tether, the horizontal acceleration a reads as a
-tilt of a / g. With the controller fed the truth the vehicle barely moves, and the estimate holds
-to 0.04-0.11 deg RMS. With the controller fed this estimate, the estimate lags and biases the
-slow swinging mode (about 1 deg RMS), and it does so even with noise-free sensors. The fix is a
-full INS filter: the accelerometer as the input driving velocity and position, and GPS velocity
-and position as the measurements, so the vehicle's acceleration is estimated rather than
-mistaken for tilt.
+State (MAVLink frames): roll, pitch, yaw (rad, NED -> FRD z-y-x Euler angles), velocity NED
+(m/s), position NED from the home (m), gyro bias and accelerometer bias FRD: 15 states.
+- Predict, every IMU sample: attitude by the bias-corrected gyro; v_dot = R^T (f - b_a) +
+  (0, 0, g); p_dot = v. Process noise from the sensors' densities (angle and velocity random
+  walks) and the two bias random walks.
+- Updates: GPS position and velocity (10 Hz), barometric altitude (50 Hz), magnetometer (100 Hz:
+  the earth field rotated into FRD). A tilt error makes gravity leak into the horizontal
+  velocity, which the GPS velocity sees: that is what makes roll and pitch observable.
+The horizontal accelerometer bias cannot be told apart from a tilt in steady flight (the floor
+of the attitude error is bias / g; see sitl/sensors/params.py); it is a state anyway, held near
+its prior, so that the covariance owns up to that floor and the filter stays consistent.
+Innovations, their covariance and the state covariance are exposed for logging and NEES.
 """
 
 from __future__ import annotations
@@ -32,28 +29,38 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
-ROLL, PITCH, YAW = 0, 1, 2
-BIAS = slice(3, 6)
+ATTITUDE = slice(0, 3)
+VELOCITY = slice(3, 6)
+POSITION = slice(6, 9)
+BIAS = slice(9, 12)
+ACCEL_BIAS = slice(12, 15)
+N_STATES = 15
 
 
 @dataclass(frozen=True)
 class EstimatorParams:
-    """Noise model of the filter (defaults match the SITL's BMI088/AK09916-class sensors)."""
+    """Noise model of the filter (defaults match the SITL's default sensor classes)."""
 
     gyro_noise_density_rad_s_rthz: float = 2.4e-4
     gyro_bias_random_walk_rad_s_rts: float = 2.0e-5
+    accel_bias_random_walk_m_s2_rts: float = 4.0e-5
+    initial_accel_bias_sigma_m_s2: float = 0.004
     accel_noise_density_m_s2_rthz: float = 1.6e-3
-    accel_dynamic_sigma_m_s2: float = 0.08  # unmodelled vehicle acceleration, per sample
-    accel_inflation: float = 10.0  # extra sigma per m/s^2 of | |f| - g |
-    mag_sigma_gauss: float = 0.01
-    imu_rate_hz: float = 250.0
+    accel_vibration_m_s2_rthz: float = 3e-3  # rotor vibration the accelerometer also feels
+    mag_sigma_gauss: float = 0.003
+    gps_horizontal_sigma_m: float = 1.0
+    gps_vertical_sigma_m: float = 2.0
+    gps_velocity_sigma_m_s: float = 0.05
+    baro_sigma_m: float = 0.15
     initial_attitude_sigma_rad: float = math.radians(2.0)
+    initial_velocity_sigma_m_s: float = 0.5
+    initial_position_sigma_m: float = 3.0
     initial_bias_sigma_rad_s: float = 3e-3
     gravity_m_s2: float = 9.81
     earth_field_ned_gauss: tuple[float, float, float] = (0.245, -0.030, 0.394)
 
 
-def _rotation_frd_from_ned(roll, pitch, yaw) -> np.ndarray:
+def rotation_frd_from_ned(roll, pitch, yaw) -> np.ndarray:
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -62,11 +69,15 @@ def _rotation_frd_from_ned(roll, pitch, yaw) -> np.ndarray:
                      [cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp]])
 
 
-def _euler_rates(roll, pitch, omega) -> np.ndarray:
+def euler_rates(roll, pitch, omega) -> np.ndarray:
     p, q, r = omega
     cr, sr = math.cos(roll), math.sin(roll)
     tp, cp = math.tan(pitch), math.cos(pitch)
     return np.array([p + (sr * q + cr * r) * tp, cr * q - sr * r, (sr * q + cr * r) / cp])
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def _numeric_jacobian(fun, x, columns, h=1e-6) -> np.ndarray:
@@ -79,88 +90,108 @@ def _numeric_jacobian(fun, x, columns, h=1e-6) -> np.ndarray:
     return jac
 
 
-class AttitudeEkf:
+class NavigationEkf:
     def __init__(self, params: EstimatorParams = EstimatorParams()):
         self.params = params
-        self.kf = ExtendedKalmanFilter(dim_x=6, dim_z=3)
+        self.kf = ExtendedKalmanFilter(dim_x=N_STATES, dim_z=3)
         self.initialised = False
-        self.last_innovation = np.zeros(3)
-        self.last_innovation_cov = np.eye(3)
+        self.last_innovation: dict[str, np.ndarray] = {}
+        self.last_innovation_cov: dict[str, np.ndarray] = {}
 
     # --- set-up ---------------------------------------------------------------------------
-    def initialise(self, accel_frd, mag_frd) -> None:
-        """Tilt from the accelerometer, heading from the magnetometer, zero bias."""
+    def initialise(self, accel_frd, mag_frd, position_ned, velocity_ned=(0.0, 0.0, 0.0)) -> None:
+        """Tilt from the accelerometer, heading from the magnetometer, position from GPS."""
         ax, ay, az = accel_frd
         roll = math.atan2(-ay, -az)
         pitch = math.atan2(ax, math.hypot(ay, az))
-        rot = _rotation_frd_from_ned(roll, pitch, 0.0)
-        m_level = rot.T @ np.asarray(mag_frd, dtype=float)  # field in a yaw-only frame
+        level = rotation_frd_from_ned(roll, pitch, 0.0).T @ np.asarray(mag_frd, dtype=float)
         field = np.asarray(self.params.earth_field_ned_gauss)
-        yaw = math.atan2(field[1], field[0]) - math.atan2(m_level[1], m_level[0])
-        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+        yaw = _wrap(math.atan2(field[1], field[0]) - math.atan2(level[1], level[0]))
         p = self.params
-        self.kf.x = np.array([roll, pitch, yaw, 0.0, 0.0, 0.0])
+        self.kf.x = np.concatenate([[roll, pitch, yaw], velocity_ned, position_ned, np.zeros(6)])
         self.kf.P = np.diag([p.initial_attitude_sigma_rad ** 2] * 3
-                            + [p.initial_bias_sigma_rad_s ** 2] * 3)
+                            + [p.initial_velocity_sigma_m_s ** 2] * 3
+                            + [p.initial_position_sigma_m ** 2] * 3
+                            + [p.initial_bias_sigma_rad_s ** 2] * 3
+                            + [p.initial_accel_bias_sigma_m_s2 ** 2] * 3)
         self.initialised = True
 
     # --- the filter ---------------------------------------------------------------------------
-    def predict(self, gyro_frd, dt: float) -> None:
+    def predict(self, gyro_frd, accel_frd, dt: float) -> None:
         gyro = np.asarray(gyro_frd, dtype=float)
+        accel = np.asarray(accel_frd, dtype=float)
+        gravity = np.array([0.0, 0.0, self.params.gravity_m_s2])
 
         def propagate(x):
-            rates = _euler_rates(x[ROLL], x[PITCH], gyro - x[BIAS])
-            return np.concatenate([x[:3] + rates * dt, x[BIAS]])
+            out = x.copy()
+            out[ATTITUDE] = x[ATTITUDE] + euler_rates(x[0], x[1], gyro - x[BIAS]) * dt
+            accel_ned = rotation_frd_from_ned(*x[ATTITUDE]).T @ (accel - x[ACCEL_BIAS]) + gravity
+            out[VELOCITY] = x[VELOCITY] + accel_ned * dt
+            out[POSITION] = x[POSITION] + x[VELOCITY] * dt + 0.5 * accel_ned * dt * dt
+            return out
 
         x = self.kf.x
-        jac = _numeric_jacobian(propagate, x, range(6))
+        jac = _numeric_jacobian(propagate, x, list(range(6)) + list(range(9, 15)))
+        for j in range(6, 9):
+            jac[j, j] = 1.0
         self.kf.x = propagate(x)
-        self.kf.x[YAW] = math.atan2(math.sin(self.kf.x[YAW]), math.cos(self.kf.x[YAW]))
+        self.kf.x[2] = _wrap(self.kf.x[2])
         p = self.params
+        accel_density_sq = p.accel_noise_density_m_s2_rthz ** 2 + p.accel_vibration_m_s2_rthz ** 2
         q = np.diag([p.gyro_noise_density_rad_s_rthz ** 2 * dt] * 3
-                    + [p.gyro_bias_random_walk_rad_s_rts ** 2 * dt] * 3)
+                    + [accel_density_sq * dt] * 3
+                    + [accel_density_sq * dt ** 3 / 3.0] * 3
+                    + [p.gyro_bias_random_walk_rad_s_rts ** 2 * dt] * 3
+                    + [p.accel_bias_random_walk_m_s2_rts ** 2 * dt] * 3)
         self.kf.P = jac @ self.kf.P @ jac.T + q
 
-    def update_accel(self, accel_frd) -> None:
+    def update_gps(self, position_ned, velocity_ned) -> None:
         p = self.params
-        f = np.asarray(accel_frd, dtype=float)
-        sensor = p.accel_noise_density_m_s2_rthz * math.sqrt(p.imu_rate_hz)
-        sigma = math.hypot(sensor, p.accel_dynamic_sigma_m_s2) + \
-            p.accel_inflation * abs(np.linalg.norm(f) - p.gravity_m_s2)
+        self._update("gps_position", np.asarray(position_ned, dtype=float),
+                     lambda x: x[POSITION].copy(), range(6, 9),
+                     [p.gps_horizontal_sigma_m, p.gps_horizontal_sigma_m, p.gps_vertical_sigma_m])
+        self._update("gps_velocity", np.asarray(velocity_ned, dtype=float),
+                     lambda x: x[VELOCITY].copy(), range(3, 6), [p.gps_velocity_sigma_m_s] * 3)
 
-        def expected(x):
-            return _rotation_frd_from_ned(x[ROLL], x[PITCH], x[YAW]) @ \
-                np.array([0.0, 0.0, -p.gravity_m_s2])
-
-        self._update(f, expected, range(2), sigma)
+    def update_baro(self, height_above_home_m: float) -> None:
+        self._update("baro", np.array([-height_above_home_m]), lambda x: x[8:9].copy(), [8],
+                     [self.params.baro_sigma_m])
 
     def update_mag(self, mag_frd) -> None:
         field = np.asarray(self.params.earth_field_ned_gauss)
+        self._update("mag", np.asarray(mag_frd, dtype=float),
+                     lambda x: rotation_frd_from_ned(*x[ATTITUDE]) @ field, range(3),
+                     [self.params.mag_sigma_gauss] * 3)
 
-        def expected(x):
-            return _rotation_frd_from_ned(x[ROLL], x[PITCH], x[YAW]) @ field
-
-        self._update(np.asarray(mag_frd, dtype=float), expected, range(3),
-                     self.params.mag_sigma_gauss)
-
-    def _update(self, z, expected, columns, sigma) -> None:
+    def _update(self, name, z, expected, columns, sigmas) -> None:
         x = self.kf.x.copy()
         jac = _numeric_jacobian(expected, x, columns)
-        r = np.eye(3) * sigma ** 2
-        self.kf.update(z, lambda _x: jac, expected, R=r)
-        self.kf.x[YAW] = math.atan2(math.sin(self.kf.x[YAW]), math.cos(self.kf.x[YAW]))
-        self.last_innovation = np.asarray(self.kf.y, dtype=float).copy()
-        self.last_innovation_cov = np.asarray(self.kf.S, dtype=float).copy()
+        self.kf.update(z, lambda _x: jac, expected, R=np.diag(np.square(sigmas)))
+        self.kf.x[2] = _wrap(self.kf.x[2])
+        self.last_innovation[name] = np.asarray(self.kf.y, dtype=float).copy()
+        self.last_innovation_cov[name] = np.asarray(self.kf.S, dtype=float).copy()
 
     # --- what the controller and the logs read ----------------------------------------------
     @property
     def euler(self) -> np.ndarray:
         """(roll, pitch, yaw), rad."""
-        return self.kf.x[:3].copy()
+        return self.kf.x[ATTITUDE].copy()
+
+    @property
+    def velocity_ned(self) -> np.ndarray:
+        return self.kf.x[VELOCITY].copy()
+
+    @property
+    def position_ned(self) -> np.ndarray:
+        return self.kf.x[POSITION].copy()
 
     @property
     def gyro_bias(self) -> np.ndarray:
         return self.kf.x[BIAS].copy()
+
+    @property
+    def accel_bias(self) -> np.ndarray:
+        return self.kf.x[ACCEL_BIAS].copy()
 
     @property
     def covariance(self) -> np.ndarray:

@@ -67,3 +67,12 @@ def geodetic_from_ned(north_m: float, east_m: float, down_m: float, home_lat_deg
     lat = home_lat_deg + math.degrees(north_m / earth_radius)
     lon = home_lon_deg + math.degrees(east_m / (earth_radius * math.cos(math.radians(home_lat_deg))))
     return lat, lon, home_alt_m - down_m
+
+
+def ned_from_geodetic(lat_deg: float, lon_deg: float, alt_m: float, home_lat_deg: float,
+                      home_lon_deg: float, home_alt_m: float) -> np.ndarray:
+    """Inverse of geodetic_from_ned: (north, east, down) of a fix relative to home, m."""
+    earth_radius = 6378137.0
+    north = math.radians(lat_deg - home_lat_deg) * earth_radius
+    east = math.radians(lon_deg - home_lon_deg) * earth_radius * math.cos(math.radians(home_lat_deg))
+    return np.array([north, east, home_alt_m - alt_m])

@@ -1,5 +1,5 @@
-"""The attitude EKF on the SITL's sensor models in steady flight (controller on the truth, so
-the estimator is judged alone). Where it stands; the flight-controller issue tightens it."""
+"""The navigation EKF on the SITL's sensor models, with the paper's controller flying on its
+estimate (the estimator's errors feed back, as in the real flight controller)."""
 
 import math
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from flight_controller.attitude import AttitudeGains, control
-from flight_controller.estimator import AttitudeEkf
+from flight_controller.estimator import NavigationEkf
 from gcs_tools.offline import initial_integrators
 from sitl import conventions
 from sitl.model.model import Model
@@ -17,55 +17,87 @@ from sitl.sensors.suite import SensorSuite
 from sitl.truth import truth_from_step
 
 DT = 0.004
+SETTLE_S = 20.0
 
 
-@pytest.fixture(scope="module")
-def run():
+def _feed(ekf, frame, home):
+    imu, gps = frame.imu, frame.gps
+    ekf.predict(imu.gyro_frd_rad_s, imu.accel_frd_m_s2, DT)
+    if frame.magnetometer is not None:
+        ekf.update_mag(frame.magnetometer.field_frd_gauss)
+    if frame.barometer is not None:
+        ekf.update_baro(frame.barometer.pressure_altitude_m - home[2])
+    if gps is not None and gps.has_fix:
+        ekf.update_gps(conventions.ned_from_geodetic(gps.lat_deg, gps.lon_deg, gps.alt_m, *home),
+                       gps.vel_ned_m_s)
+
+
+def fly(seconds: float, seed: int):
     params = VehicleParams()
     start = trim(params, 4.5)
-    model, wind = Model(params), Model(params).default_wind
+    model = Model(params)
+    wind = model.default_wind
     gains = AttitudeGains()
     integrators, u = initial_integrators(gains, start.brakes_nm), start.brakes_nm
     suite = SensorSuite(physics_rate_hz=250, gravity_m_s2=params.environment.gravity_m_per_s2)
-    rng = np.random.default_rng(3)
+    gps_params = suite.params.gps
+    home = (gps_params.home_lat_deg, gps_params.home_lon_deg, gps_params.home_alt_m)
+    rng = np.random.default_rng(seed)
     sensors = suite.initial_state(rng)
-    ekf = AttitudeEkf()
+    ekf = NavigationEkf()
     step = model.advance(start.x, 0.0, DT, 1, u, wind)
     truth = truth_from_step(step, wind, u)
-    errors, nees = [], []
-    for k in range(int(60 / DT)):
+    errors, nees, attitude = [], [], []
+    for k in range(int(seconds / DT)):
         frame, sensors = suite.step(truth, k, rng, sensors)
         if not ekf.initialised:
-            ekf.initialise(frame.imu.accel_frd_m_s2, frame.magnetometer.field_frd_gauss)
-        ekf.predict(frame.imu.gyro_frd_rad_s, DT)
-        ekf.update_accel(frame.imu.accel_frd_m_s2)
-        if frame.magnetometer is not None:
-            ekf.update_mag(frame.magnetometer.field_frd_gauss)
+            if frame.gps is not None and frame.magnetometer is not None:
+                gps = frame.gps
+                ekf.initialise(frame.imu.accel_frd_m_s2, frame.magnetometer.field_frd_gauss,
+                               conventions.ned_from_geodetic(gps.lat_deg, gps.lon_deg, gps.alt_m,
+                                                             *home), gps.vel_ned_m_s)
+        else:
+            _feed(ekf, frame, home)
         true_euler = np.array(conventions.euler_from_model(*truth.attitude_rad))
-        err = ekf.euler - true_euler
-        err[2] = math.atan2(math.sin(err[2]), math.cos(err[2]))
-        if k * DT > 10.0:
+        if k * DT > SETTLE_S:
+            err = ekf.euler - true_euler
+            err[2] = math.atan2(math.sin(err[2]), math.cos(err[2]))
             errors.append(err)
             nees.append(err @ np.linalg.solve(ekf.covariance[:3, :3], err))
-        if k % 2 == 0:
-            command = control(gains, integrators, truth.attitude_rad, (0, math.radians(4.5), 0),
+            attitude.append(truth.attitude_rad)
+        if k % 2 == 0:  # the controller at 125 Hz on the estimate once the filter has settled
+            feedback = conventions.model_from_euler(*ekf.euler) if k * DT > 5.0 else \
+                truth.attitude_rad
+            command = control(gains, integrators, np.array(feedback), (0, math.radians(4.5), 0),
                               2 * DT)
             integrators, u = command.integrators, command.u
         step = model.advance(step.x, k * DT, DT, 1, u, wind)
         truth = truth_from_step(step, wind, u)
-    return np.degrees(np.array(errors)), np.array(nees), ekf
+    return (np.degrees(np.array(errors)), np.array(nees), np.degrees(np.array(attitude)), ekf)
 
 
-def test_attitude_tracks_the_truth(run):
-    errors, _, _ = run
+@pytest.fixture(scope="module")
+def run():
+    return fly(60.0, seed=11)
+
+
+def test_attitude_error_in_closed_loop(run):
+    errors = run[0]
     rms = np.sqrt((errors ** 2).mean(axis=0))  # roll, pitch, yaw
-    assert rms[1] < 0.08 and rms[0] < 0.15 and rms[2] < 0.25, rms
+    assert rms[1] < 0.05 and rms[0] < 0.1 and rms[2] < 0.1, rms
 
 
-def test_covariance_is_roughly_consistent(run):
-    _, nees, _ = run
-    assert 0.3 < nees.mean() < 10.0  # 3 for a perfectly consistent 3-dof estimate
+def test_covariance_is_consistent(run):
+    nees = run[1]
+    assert 1.0 < nees.mean() < 8.0  # 3 for a consistent 3-dof estimate; the bias floor adds
 
 
-def test_gyro_bias_is_being_learned(run):
-    assert np.all(np.abs(run[2].gyro_bias) < 5e-3)
+def test_the_vehicle_is_held_on_the_estimate(run):
+    attitude = run[2]  # xi, beta, chi of the truth, from 20 s to 60 s after trim
+    assert np.abs(attitude[:, 1] - 4.5).max() < 0.15  # the slow pitch loop is still settling
+    assert np.abs(attitude[:, 0]).max() < 0.5 and np.abs(attitude[:, 2]).max() < 0.5
+
+
+def test_biases_are_plausible(run):
+    ekf = run[3]
+    assert np.all(np.abs(ekf.gyro_bias) < 5e-3) and np.all(np.abs(ekf.accel_bias) < 0.05)
