@@ -69,11 +69,37 @@ def rotation_frd_from_ned(roll, pitch, yaw) -> np.ndarray:
                      [cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp]])
 
 
-def euler_rates(roll, pitch, omega) -> np.ndarray:
-    p, q, r = omega
+def _euler_rate_matrix(roll, pitch) -> np.ndarray:
+    """T with (roll, pitch, yaw)_dot = T omega_FRD."""
     cr, sr = math.cos(roll), math.sin(roll)
     tp, cp = math.tan(pitch), math.cos(pitch)
-    return np.array([p + (sr * q + cr * r) * tp, cr * q - sr * r, (sr * q + cr * r) / cp])
+    return np.array([[1.0, sr * tp, cr * tp], [0.0, cr, -sr], [0.0, sr / cp, cr / cp]])
+
+
+def euler_rates(roll, pitch, omega) -> np.ndarray:
+    return _euler_rate_matrix(roll, pitch) @ np.asarray(omega, dtype=float)
+
+
+def _euler_rate_jacobian(roll, pitch, omega) -> np.ndarray:
+    """d(T omega)/d(roll, pitch), (3, 2)."""
+    _, q, r = omega
+    cr, sr = math.cos(roll), math.sin(roll)
+    tp, cp, sp = math.tan(pitch), math.cos(pitch), math.sin(pitch)
+    s = sr * q + cr * r
+    d_roll = np.array([(cr * q - sr * r) * tp, -sr * q - cr * r, (cr * q - sr * r) / cp])
+    d_pitch = np.array([s / cp ** 2, 0.0, s * sp / cp ** 2])
+    return np.column_stack([d_roll, d_pitch])
+
+
+def _rotated_jacobian(angles, f, h=1e-7) -> np.ndarray:
+    """d(R(angles)^T f)/d(angles), (3, 3), by central differences (three cheap rotations)."""
+    jac = np.empty((3, 3))
+    for j in range(3):
+        d = np.zeros(3)
+        d[j] = h
+        jac[:, j] = (rotation_frd_from_ned(*(angles + d)).T @ f
+                     - rotation_frd_from_ned(*(angles - d)).T @ f) / (2 * h)
+    return jac
 
 
 def _wrap(angle: float) -> float:
@@ -118,32 +144,39 @@ class NavigationEkf:
 
     # --- the filter ---------------------------------------------------------------------------
     def predict(self, gyro_frd, accel_frd, dt: float) -> None:
-        gyro = np.asarray(gyro_frd, dtype=float)
-        accel = np.asarray(accel_frd, dtype=float)
-        gravity = np.array([0.0, 0.0, self.params.gravity_m_s2])
-
-        def propagate(x):
-            out = x.copy()
-            out[ATTITUDE] = x[ATTITUDE] + euler_rates(x[0], x[1], gyro - x[BIAS]) * dt
-            accel_ned = rotation_frd_from_ned(*x[ATTITUDE]).T @ (accel - x[ACCEL_BIAS]) + gravity
-            out[VELOCITY] = x[VELOCITY] + accel_ned * dt
-            out[POSITION] = x[POSITION] + x[VELOCITY] * dt + 0.5 * accel_ned * dt * dt
-            return out
-
+        """Strapdown propagation by one IMU sample, with its analytic Jacobian."""
         x = self.kf.x
-        jac = _numeric_jacobian(propagate, x, list(range(6)) + list(range(9, 15)))
-        for j in range(6, 9):
-            jac[j, j] = 1.0
-        self.kf.x = propagate(x)
-        self.kf.x[2] = _wrap(self.kf.x[2])
+        roll, pitch = x[0], x[1]
+        w = np.asarray(gyro_frd, dtype=float) - x[BIAS]
+        f = np.asarray(accel_frd, dtype=float) - x[ACCEL_BIAS]
+        rates_matrix = _euler_rate_matrix(roll, pitch)
+        rot_t = rotation_frd_from_ned(*x[ATTITUDE]).T
+        accel_ned = rot_t @ f + np.array([0.0, 0.0, self.params.gravity_m_s2])
+        jac = np.eye(N_STATES)
+        jac[ATTITUDE, 0:2] += _euler_rate_jacobian(roll, pitch, w) * dt
+        jac[ATTITUDE, BIAS] = -rates_matrix * dt
+        d_accel = _rotated_jacobian(x[ATTITUDE], f)  # d(R^T f)/d(roll, pitch, yaw)
+        jac[VELOCITY, ATTITUDE] = d_accel * dt
+        jac[VELOCITY, ACCEL_BIAS] = -rot_t * dt
+        jac[POSITION, VELOCITY] = np.eye(3) * dt
+        jac[POSITION, ATTITUDE] = 0.5 * d_accel * dt * dt
+        jac[POSITION, ACCEL_BIAS] = -0.5 * rot_t * dt * dt
+        new = x.copy()
+        new[ATTITUDE] = x[ATTITUDE] + rates_matrix @ w * dt
+        new[2] = _wrap(new[2])
+        new[VELOCITY] = x[VELOCITY] + accel_ned * dt
+        new[POSITION] = x[POSITION] + x[VELOCITY] * dt + 0.5 * accel_ned * dt * dt
+        self.kf.x = new
+        self.kf.P = jac @ self.kf.P @ jac.T + self._process_noise(dt)
+
+    def _process_noise(self, dt: float) -> np.ndarray:
         p = self.params
         accel_density_sq = p.accel_noise_density_m_s2_rthz ** 2 + p.accel_vibration_m_s2_rthz ** 2
-        q = np.diag([p.gyro_noise_density_rad_s_rthz ** 2 * dt] * 3
-                    + [accel_density_sq * dt] * 3
-                    + [accel_density_sq * dt ** 3 / 3.0] * 3
-                    + [p.gyro_bias_random_walk_rad_s_rts ** 2 * dt] * 3
-                    + [p.accel_bias_random_walk_m_s2_rts ** 2 * dt] * 3)
-        self.kf.P = jac @ self.kf.P @ jac.T + q
+        return np.diag([p.gyro_noise_density_rad_s_rthz ** 2 * dt] * 3
+                       + [accel_density_sq * dt] * 3
+                       + [accel_density_sq * dt ** 3 / 3.0] * 3
+                       + [p.gyro_bias_random_walk_rad_s_rts ** 2 * dt] * 3
+                       + [p.accel_bias_random_walk_m_s2_rts ** 2 * dt] * 3)
 
     def update_gps(self, position_ned, velocity_ned) -> None:
         p = self.params

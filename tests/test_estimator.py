@@ -101,3 +101,27 @@ def test_the_vehicle_is_held_on_the_estimate(run):
 def test_biases_are_plausible(run):
     ekf = run[3]
     assert np.all(np.abs(ekf.gyro_bias) < 5e-3) and np.all(np.abs(ekf.accel_bias) < 0.05)
+
+
+def test_analytic_predict_jacobian_matches_finite_differences():
+    from flight_controller import estimator as est
+
+    ekf = NavigationEkf()
+    ekf.initialise([0.8, 0.05, -9.7], [0.24, -0.03, 0.39], [1.0, 2.0, -3.0], [0.3, -0.2, 0.1])
+    ekf.kf.x[9:] = [1e-3, -2e-3, 5e-4, 0.01, -0.02, 0.005]
+    x0 = ekf.kf.x.copy()
+    gyro, accel, dt = np.array([0.02, -0.01, 0.03]), np.array([0.7, 0.1, -9.6]), 0.004
+
+    def step(x):
+        ekf.kf.x = x.copy()
+        ekf.kf.P = np.eye(est.N_STATES)
+        ekf.predict(gyro, accel, dt)
+        return ekf.kf.x.copy()
+
+    ekf.kf.x = x0.copy()
+    ekf.kf.P = np.eye(est.N_STATES)
+    ekf.predict(gyro, accel, dt)
+    f_ft = ekf.kf.P - ekf._process_noise(dt)  # with P = I the update leaves F F^T + Q
+    numeric = np.column_stack([(step(x0 + e * 1e-6) - step(x0 - e * 1e-6)) / 2e-6
+                               for e in np.eye(est.N_STATES)])
+    np.testing.assert_allclose(f_ft, numeric @ numeric.T, atol=1e-7)
