@@ -9,8 +9,8 @@ from pathlib import Path
 from .link import PortInUseError
 from .model.params import ParameterError, VehicleParams, load_params
 from .model.trim import TrimError, trim
-from .process import HIL_PORT, TRUTH_PORT, Sitl, SitlOptions, install_signal_handlers, report, \
-    stats_json
+from .process import (HIL_PORT, TRUTH_PORT, Sitl, SitlOptions, install_signal_handlers,
+                      instance_port, report, stats_json)
 
 
 def _speed(text: str) -> float | None:
@@ -49,9 +49,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop after S simulated seconds (default: run until SIGINT/SIGTERM)")
     p.add_argument("--dt-ms", type=float, default=4.0,
                    help="physics step = IMU period, ms (default 4: 250 Hz)")
-    p.add_argument("--hil-port", type=int, default=HIL_PORT, help=f"HIL port (default {HIL_PORT})")
-    p.add_argument("--truth-port", type=int, default=TRUTH_PORT,
-                   help=f"where the truth stream goes (default {TRUTH_PORT})")
+    p.add_argument("--hil-port", type=int,
+                   help=f"HIL port, exactly (default {HIL_PORT} + 10 x instance)")
+    p.add_argument("--truth-port", type=int,
+                   help=f"where the truth stream goes, exactly (default {TRUTH_PORT} + 10 x "
+                        f"instance)")
     p.add_argument("--free-run", action="store_true",
                    help="integrate in real time before the flight controller answers (default: "
                         "hold the clock at 0 until it does, for reproducible runs)")
@@ -81,9 +83,11 @@ def main(argv: list[str] | None = None) -> int:
             raise ParameterError(f"--dt-ms {args.dt_ms}: must be in [0.1, 20]")
         params, beta = _initial(args)
         start = trim(params, beta)
-        options = SitlOptions(speed=args.speed, instance=args.instance, seed=args.seed,
-                              dt_s=args.dt_ms / 1000.0, hil_port=args.hil_port,
-                              truth_port=args.truth_port, free_run=args.free_run,
+        options = SitlOptions(speed=args.speed, seed=args.seed, dt_s=args.dt_ms / 1000.0,
+                              hil_port=instance_port(HIL_PORT, args.instance, args.hil_port),
+                              truth_port=instance_port(TRUTH_PORT, args.instance,
+                                                       args.truth_port),
+                              free_run=args.free_run,
                               lockstep_timeout_s=args.lockstep_timeout,
                               duration_s=args.duration)
         sitl = Sitl(params, start.x, options, brakes_nm=start.brakes_nm)
@@ -92,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     install_signal_handlers(sitl)
     print(f"autogyro-sitl: ready, HIL on UDP {options.host}:{sitl.hil.port}, truth to "
-          f"{options.host}:{options.port(options.truth_port)}", file=sys.stderr, flush=True)
+          f"{options.host}:{options.truth_port}", file=sys.stderr, flush=True)
     try:
         stats = sitl.run()
     finally:

@@ -48,8 +48,9 @@ SPIN_S = 0.002  # lockstep answers usually come within this; polled without slee
 
 @dataclass(frozen=True)
 class SitlOptions:
+    """Final values: the command line turns --instance into ports (instance_port)."""
+
     speed: float | None = 1.0  # None = as fast as possible
-    instance: int = 0
     seed: int = 0
     dt_s: float = 0.004
     host: str = LOOPBACK
@@ -60,8 +61,11 @@ class SitlOptions:
     free_run: bool = False
     duration_s: float | None = None
 
-    def port(self, base: int) -> int:
-        return base + INSTANCE_PORT_STEP * self.instance
+
+
+def instance_port(base: int, instance: int, explicit: int | None = None) -> int:
+    """An explicitly given port as is; otherwise the default moved by 10 per instance."""
+    return explicit if explicit is not None else base + INSTANCE_PORT_STEP * instance
 
 
 @dataclass
@@ -106,10 +110,10 @@ class Sitl:
                                  gravity_m_s2=params.environment.gravity_m_per_s2)
         self.rng = np.random.default_rng(options.seed)
         self.sensor_state = self.suite.initial_state(self.rng)
-        self.hil = MavlinkEndpoint(bind_port=options.port(options.hil_port), bind_host=options.host,
+        self.hil = MavlinkEndpoint(bind_port=options.hil_port, bind_host=options.host,
                                    system_id=1, component_id=SITL_COMPONENT_ID,
                                    what="SITL HIL link", option="--instance or --hil-port")
-        self.truth_link = MavlinkEndpoint(remote=(options.host, options.port(options.truth_port)),
+        self.truth_link = MavlinkEndpoint(remote=(options.host, options.truth_port),
                                           bind_host=options.host, system_id=1,
                                           component_id=SITL_COMPONENT_ID)
         env = params.environment

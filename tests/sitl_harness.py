@@ -63,3 +63,40 @@ def run_pair(tmp_path: Path, name: str, sitl_args=(), fc_args=()) -> dict:
     finish(fc)
     assert code == 0, err
     return json.loads(stats.read_text())
+
+
+def start_fc(hil_port: int, *args: str, ready_timeout: float = 60.0):
+    """Starts `python -m flight_controller` and waits for its ready line."""
+    proc = subprocess.Popen([sys.executable, "-m", "flight_controller", "--sitl-port",
+                             str(hil_port), *args], cwd=ROOT, stderr=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + ready_timeout
+    seen = []
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        if line.startswith("autogyro-fc: ready"):
+            return proc
+        seen.append(line)
+        if not line and proc.poll() is not None:
+            raise RuntimeError(f"FC exited {proc.returncode}: {''.join(seen)}")
+    proc.kill()
+    raise RuntimeError("FC did not become ready")
+
+
+def free_instance() -> int:
+    """An --instance whose ground-station ports (14550 + 10 N, 14540 + 10 N) are free."""
+    for n in range(37, 100, 7):
+        if all(_free(14550 + 10 * n + d) for d in (0, -10)):
+            return n
+    raise RuntimeError("no free instance")
+
+
+def _free(port: int) -> bool:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.bind(("127.0.0.1", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()

@@ -197,11 +197,11 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     assert sum("clamped" in t for t in texts) == 1  # reported once, not per message
 
 
-def test_instance_offsets_every_port():
-    from sitl.process import SitlOptions
+def test_instance_offsets_every_default_port():
+    from sitl.process import HIL_PORT, TRUTH_PORT, instance_port
 
-    opts = SitlOptions(instance=3)
-    assert opts.port(opts.hil_port) == 4590 and opts.port(opts.truth_port) == 14590
+    assert instance_port(HIL_PORT, 3) == 4590 and instance_port(TRUTH_PORT, 3) == 14590
+    assert instance_port(HIL_PORT, 3, explicit=5000) == 5000  # an explicit port is exact
 
 
 def test_help_explains_and_bad_options_are_refused():

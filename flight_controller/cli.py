@@ -1,0 +1,95 @@
+"""`autogyro-fc` (also `python -m flight_controller`): the flight controller's command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sitl.link import PortInUseError
+from sitl.process import instance_port
+
+from .process import HIL_PORT, FcOptions, FlightController
+
+GCS_PORTS = (14550, 14540)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="autogyro-fc",
+        description="The flight controller: a navigation EKF on the SITL's HIL sensors, the "
+                    "paper's PI braking loops on the estimate, braking torques back in "
+                    "HIL_ACTUATOR_CONTROLS, and a MAVLink face for ground stations on UDP "
+                    "14550 and 14540 (SET_ATTITUDE_TARGET sets the pitch reference).")
+    p.add_argument("--sitl-port", type=int,
+                   help=f"the SITL's HIL port, exactly (default {HIL_PORT} + 10 x instance)")
+    p.add_argument("--instance", type=int, default=0,
+                   help="adds 10*N to every default port (HIL 4560, stations 14550 and 14540)")
+    p.add_argument("--beta", type=float, default=4.5, help="initial pitch reference, deg (4.5)")
+    p.add_argument("--rate", type=float, default=100.0, help="control rate, Hz (default 100)")
+    p.add_argument("--disarmed", action="store_true", help="start with the brakes disabled")
+    p.add_argument("--initial-brakes", metavar="U1,U3",
+                   help="steady braking the integrators start from, Nm (e.g. the trim's)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
+    p.add_argument("--idle-exit", type=float, metavar="S",
+                   help="stop after S wall seconds without sensors, once they have started")
+    p.add_argument("--stats", metavar="FILE", help="write loop statistics as JSON on exit")
+    return p
+
+
+def _brakes(text):
+    if text is None:
+        return None
+    try:
+        u1, u3 = (float(v) for v in text.split(","))
+    except ValueError:
+        raise SystemExit(f"autogyro-fc: error: --initial-brakes {text!r}: expected U1,U3 in Nm")
+    if not (-1.0 <= u1 <= 0.0 and -1.0 <= u3 <= 0.0):
+        raise SystemExit("autogyro-fc: error: --initial-brakes: each must be in [-1, 0] Nm")
+    return (u1, u3)
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if not 1.0 <= args.rate <= 250.0:
+        raise SystemExit(f"autogyro-fc: error: --rate {args.rate}: must be in [1, 250] Hz")
+    if not 0 <= args.instance <= 100:
+        raise SystemExit(f"autogyro-fc: error: --instance {args.instance}: must be in [0, 100]")
+    options = FcOptions(sitl_port=instance_port(HIL_PORT, args.instance, args.sitl_port),
+                        gcs_ports=tuple(instance_port(p, args.instance) for p in GCS_PORTS),
+                        control_rate_hz=args.rate, beta_ref_deg=args.beta,
+                        armed=not args.disarmed, initial_brakes_nm=_brakes(args.initial_brakes),
+                        duration_s=args.duration, idle_exit_s=args.idle_exit)
+    try:
+        fc = FlightController(options)
+    except PortInUseError as err:
+        print(f"autogyro-fc: error: {err}", file=sys.stderr)
+        return 2
+    signal.signal(signal.SIGINT, fc.stop)
+    signal.signal(signal.SIGTERM, fc.stop)
+    print(f"autogyro-fc: ready, HIL to {options.host}:{options.sitl_port}, stations on "
+          f"{', '.join(str(p) for p in options.gcs_ports)}",
+          file=sys.stderr, flush=True)
+    try:
+        fc.run()
+    finally:
+        fc.close()
+    periods = np.array(fc.control_periods)
+    stats = {"sim_time_s": fc.sim_time_s, "control_updates": len(periods) + 1,
+             "euler_deg": np.degrees(fc.ekf.euler).tolist() if fc.ekf.initialised else None,
+             "reference_deg": np.degrees(fc.reference_rad).tolist(),
+             "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
+             if periods.size else None}
+    print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
+    if args.stats:
+        Path(args.stats).write_text(json.dumps(stats) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

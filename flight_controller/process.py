@@ -1,0 +1,172 @@
+"""The flight-controller process: HIL sensors in, navigation EKF, the paper's PI braking loops,
+HIL_ACTUATOR_CONTROLS out, and a MAVLink face for ground stations.
+
+The flight controller's clock is the last HIL_SENSOR time_usec (the SITL owns time). Every
+HIL_SENSOR is answered with the controls for its time_usec; a resent (duplicate) one gets the
+same answer again without touching the filter or the integrators; time going backwards means
+the SITL restarted, so the filter and the integrators are reset. The controller runs at its own
+rate (100 Hz by default) on the estimate, holding its torques between updates.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitl import conventions
+from sitl.hil import encode_controls
+from sitl.link import LOOPBACK, MavlinkEndpoint, mavlink
+
+from .attitude import AttitudeGains, Integrators, control
+from .estimator import EstimatorParams, NavigationEkf
+from .gcs_face import GroundStationFace
+
+HIL_PORT = 4560
+DEFAULT_HOME = (28.6024, -81.2001, 30.0)
+SPIN_S = 0.002  # poll before sleeping while waiting for sensors (see MavlinkEndpoint.receive)
+MAG_BITS, PRESSURE_ALT_BIT = 0x1C0, 1 << 11
+
+
+@dataclass(frozen=True)
+class FcOptions:
+    sitl_port: int = HIL_PORT  # final values: the command line applies --instance
+    host: str = LOOPBACK
+    gcs_ports: tuple = (14550, 14540)
+    control_rate_hz: float = 100.0
+    beta_ref_deg: float = 4.5
+    armed: bool = True
+    home: tuple = DEFAULT_HOME
+    initial_brakes_nm: tuple | None = None  # (u_1, u_3 = u_4): integrators start there
+    duration_s: float | None = None  # stop after this much simulated time (None: until told)
+    idle_exit_s: float | None = None  # stop after this long without sensors, once started
+
+
+
+class FlightController:
+    def __init__(self, options: FcOptions, gains: AttitudeGains = AttitudeGains(),
+                 estimator: EstimatorParams = EstimatorParams()):
+        self.options, self.gains, self.estimator_params = options, gains, estimator
+        self.hil = MavlinkEndpoint(remote=(options.host, options.sitl_port),
+                                   bind_host=options.host, system_id=1, component_id=1)
+        self.face = GroundStationFace(self, options)
+        self.reference_rad = [0.0, math.radians(options.beta_ref_deg), 0.0]
+        self.armed = options.armed
+        self._stop = False
+        self.reset()
+
+    def reset(self) -> None:
+        self.ekf = NavigationEkf(self.estimator_params)
+        brakes = self.options.initial_brakes_nm
+        if brakes is None:
+            self.integrators = Integrators()
+        else:
+            self.integrators = Integrators(beta=brakes[0] / self.gains.ki_beta,
+                                           chi=2.0 * brakes[1] / self.gains.ki_chi)
+        self.u = np.zeros(4)
+        self.time_usec: int | None = None
+        self.reply = None
+        self.next_control_usec = 0
+        self.last_gps = None
+        self.control_periods: list[float] = []  # wall-clock seconds between control updates
+        self._last_control_wall: float | None = None
+
+    # --- the loop -------------------------------------------------------------------------
+    def stop(self, *_args) -> None:
+        self._stop = True
+
+    def run(self) -> None:
+        next_beat = 0.0
+        last_sensor_wall = None
+        while not self._stop:
+            now = time.monotonic()
+            if now >= next_beat:
+                self.hil.send(self.hil.mav.heartbeat_encode(
+                    mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
+                    mavlink.MAV_STATE_ACTIVE))
+                next_beat = now + 1.0
+            for msg, _, _ in self.hil.receive(0.05, spin_s=SPIN_S):
+                kind = msg.get_type()
+                if kind == "HIL_SENSOR":
+                    last_sensor_wall = time.monotonic()
+                    self.on_sensor(msg)
+                elif kind == "HIL_GPS":
+                    self.last_gps = msg
+                elif kind == "STATUSTEXT":
+                    self.face.forward_statustext(msg)
+            self.face.service(self.sim_time_s)
+            if self._done(last_sensor_wall):
+                break
+
+    def _done(self, last_sensor_wall) -> bool:
+        opts = self.options
+        if opts.duration_s is not None and self.sim_time_s >= opts.duration_s - 1e-9:
+            return True
+        return (opts.idle_exit_s is not None and last_sensor_wall is not None
+                and time.monotonic() - last_sensor_wall > opts.idle_exit_s)
+
+    @property
+    def sim_time_s(self) -> float:
+        return 0.0 if self.time_usec is None else self.time_usec * 1e-6
+
+    # --- one sensor sample ------------------------------------------------------------------
+    def on_sensor(self, msg) -> None:
+        t = int(msg.time_usec)
+        if t == self.time_usec and self.reply is not None:
+            self.hil.send(self.reply)  # a resend: same question, same answer
+            return
+        if self.time_usec is not None and t < self.time_usec:
+            self.face.statustext("FC: sensor time went backwards, filter reset")
+            self.reset()
+        dt = 0.004 if self.time_usec is None else (t - self.time_usec) * 1e-6
+        self.time_usec = t
+        self._estimate(msg, dt)
+        if t >= self.next_control_usec and self.ekf.initialised:
+            self._control()
+            period = int(round(1e6 / self.options.control_rate_hz))
+            while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
+                self.next_control_usec += period
+        brakes = self.u if self.armed else np.zeros(4)
+        self.reply = encode_controls(self.hil.mav, t, brakes, armed=self.armed)
+        self.hil.send(self.reply)
+
+    def _estimate(self, msg, dt: float) -> None:
+        accel = (msg.xacc, msg.yacc, msg.zacc)
+        mag = (msg.xmag, msg.ymag, msg.zmag)
+        gps = self.last_gps
+        self.last_gps = None
+        if not self.ekf.initialised:
+            if gps is not None and gps.fix_type >= 3:
+                self.ekf.initialise(accel, mag, self._gps_position(gps), self._gps_velocity(gps))
+            return
+        self.ekf.predict((msg.xgyro, msg.ygyro, msg.zgyro), accel, dt)
+        if msg.fields_updated & MAG_BITS:
+            self.ekf.update_mag(mag)
+        if msg.fields_updated & PRESSURE_ALT_BIT:
+            self.ekf.update_baro(msg.pressure_alt - self.options.home[2])
+        if gps is not None and gps.fix_type >= 3:
+            self.ekf.update_gps(self._gps_position(gps), self._gps_velocity(gps))
+
+    def _gps_position(self, gps) -> np.ndarray:
+        return conventions.ned_from_geodetic(gps.lat * 1e-7, gps.lon * 1e-7, gps.alt * 1e-3,
+                                             *self.options.home)
+
+    @staticmethod
+    def _gps_velocity(gps) -> np.ndarray:
+        return np.array([gps.vn, gps.ve, gps.vd]) * 0.01
+
+    def _control(self) -> None:
+        now = time.monotonic()
+        if self._last_control_wall is not None:
+            self.control_periods.append(now - self._last_control_wall)
+        self._last_control_wall = now
+        attitude = np.array(conventions.model_from_euler(*self.ekf.euler))
+        command = control(self.gains, self.integrators, attitude, self.reference_rad,
+                          1.0 / self.options.control_rate_hz)
+        self.integrators, self.u = command.integrators, command.u
+
+    def close(self) -> None:
+        self.hil.close()
+        self.face.close()

@@ -1,0 +1,81 @@
+"""SITL and flight controller as real processes in lockstep, with a ground station written here
+on the flight controller's MAVSDK port: the EKF flies the vehicle and SET_ATTITUDE_TARGET moves
+the pitch reference."""
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+from sitl import conventions
+from sitl.link import MavlinkEndpoint
+from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+
+
+def _wait_for(link, kind, seconds, predicate=lambda m: True):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        for msg, address, _ in link.receive(0.05):
+            if msg.get_type() == kind and predicate(msg):
+                return msg, address
+    raise AssertionError(f"no {kind} within {seconds} s")
+
+
+@pytest.fixture(scope="module")
+def chain(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("chain")
+    hil, truth = free_ports(2)
+    instance = free_instance()
+    gcs = MavlinkEndpoint(bind_port=14540 + 10 * instance, system_id=255, component_id=190)
+    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
+                  "--idle-exit", "3", "--stats", str(tmp / "fc.json"))
+    sitl = start_sitl(hil, truth, "--speed", "4", "--duration", "60", "--stats",
+                      str(tmp / "sitl.json"))
+    heartbeat, fc_address = _wait_for(gcs, "HEARTBEAT", 30)
+    q = conventions.quaternion_from_euler(0.0, math.radians(5.0), 0.0)
+    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [float(c) for c in q], 0, 0, 0, 0),
+             fc_address)
+    target, _ = _wait_for(gcs, "ATTITUDE_TARGET", 10,
+                          lambda m: abs(conventions.euler_from_quaternion(m.q)[1]
+                                        - math.radians(5.0)) < 1e-6)
+    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [0.0, 0.0, 0.0, 0.0], 0, 0, 0, 0),
+             fc_address)
+    refusal, _ = _wait_for(gcs, "STATUSTEXT", 10, lambda m: "refused" in m.text)
+    gcs.send(gcs.mav.command_long_encode(1, 1, 31000, 0, 0, 0, 0, 0, 0, 0, 0), fc_address)
+    ack, _ = _wait_for(gcs, "COMMAND_ACK", 10)
+    attitude, _ = _wait_for(gcs, "ATTITUDE", 10)
+    code_sitl, err_sitl = finish(sitl, timeout=300)
+    code_fc, err_fc = finish(fc, timeout=60)
+    gcs.close()
+    assert code_sitl == 0, err_sitl
+    assert code_fc == 0, err_fc
+    return {"heartbeat": heartbeat, "target": target, "ack": ack, "attitude": attitude,
+            "sitl": json.loads((tmp / "sitl.json").read_text()),
+            "fc": json.loads((tmp / "fc.json").read_text())}
+
+
+def test_flight_controller_identity(chain):
+    hb = chain["heartbeat"]
+    assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
+    assert hb.type == 17 and hb.autopilot == 0  # MAV_TYPE_KITE, MAV_AUTOPILOT_GENERIC
+    assert hb.custom_mode == 6 << 16 and hb.base_mode & 128  # offboard, armed
+
+
+def test_lockstep_chain_flies_on_the_estimate(chain):
+    sitl, fc = chain["sitl"], chain["fc"]
+    assert sitl["lockstep_steps"] == sitl["steps"] == 15000 and sitl["lockstep_losses"] == 0
+    truth = np.degrees(sitl["final_state"][3:6])
+    estimate = np.array(conventions.model_from_euler(*np.radians(fc["euler_deg"])))
+    np.testing.assert_allclose(np.degrees(estimate), truth, atol=0.15)
+    assert abs(truth[0]) < 0.5 and abs(truth[2]) < 0.5
+
+
+def test_set_attitude_target_moves_beta_r(chain):
+    assert chain["fc"]["reference_deg"][1] == pytest.approx(5.0, abs=1e-6)
+    assert np.degrees(chain["sitl"]["final_state"][4]) > 4.55  # on its way up from 4.5
+
+
+def test_unsupported_command_is_acknowledged_as_such(chain):
+    assert chain["ack"].command == 31000 and chain["ack"].result == 3  # MAV_RESULT_UNSUPPORTED
