@@ -38,6 +38,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop after S simulated seconds (default: until SIGINT/SIGTERM)")
     p.add_argument("--idle-exit", type=float, metavar="S",
                    help="stop after S wall seconds without sensors, once they have started")
+    p.add_argument("--param-file", metavar="FILE",
+                   help="parameters: loaded at start if it exists, saved on PREFLIGHT_STORAGE")
     p.add_argument("--stats", metavar="FILE", help="write loop statistics as JSON on exit")
     return p
 
@@ -64,12 +66,18 @@ def main(argv=None) -> int:
                         gcs_ports=tuple(instance_port(p, args.instance) for p in GCS_PORTS),
                         control_rate_hz=args.rate, beta_ref_deg=args.beta,
                         armed=not args.disarmed, initial_brakes_nm=_brakes(args.initial_brakes),
-                        duration_s=args.duration, idle_exit_s=args.idle_exit)
+                        duration_s=args.duration, idle_exit_s=args.idle_exit,
+                        param_file=args.param_file)
     try:
         fc = FlightController(options)
     except PortInUseError as err:
         print(f"autogyro-fc: error: {err}", file=sys.stderr)
         return 2
+    if args.param_file and Path(args.param_file).exists():
+        refused = fc.face.params.load(args.param_file)
+        if refused:
+            print(f"autogyro-fc: {args.param_file}: refused {', '.join(refused)}",
+                  file=sys.stderr)
     signal.signal(signal.SIGINT, fc.stop)
     signal.signal(signal.SIGTERM, fc.stop)
     print(f"autogyro-fc: ready, HIL to {options.host}:{options.sitl_port}, stations on "

@@ -7,9 +7,12 @@ wall-clock rates (telemetry is for people and stations, whatever the simulation 
 HEARTBEAT 1 Hz, ATTITUDE 50 Hz (the estimate), ATTITUDE_TARGET 10 Hz (the active reference).
 In: SET_ATTITUDE_TARGET sets (beta_r, xi_r, chi_r) through MODEL.md §8 (pitch = beta, roll =
 -xi, yaw = -chi), honouring type_mask bit 7 (ignore attitude); a zero quaternion or a reference
-outside the limits is refused with a STATUSTEXT. COMMAND_LONG ARM/DISARM (400) is acknowledged;
-other commands get MAV_RESULT_UNSUPPORTED. The parameter protocol, the rest of the commands and
-the QGroundControl/MAVProxy/MAVSDK details come with the rest of the flight-controller issue.
+outside the limits is refused with a STATUSTEXT. COMMAND_LONG: ARM/DISARM (400) and
+PREFLIGHT_STORAGE (245, param1 = 1 saves the parameters when a file is configured) are
+acknowledged; other commands get MAV_RESULT_UNSUPPORTED. The parameter protocol (every gain,
+see parameters.py); MISSION_REQUEST_LIST -> MISSION_COUNT 0; PING and TIMESYNC answered.
+Still to come with the flight-controller issue: the rest of INTERFACES.md's commands and
+telemetry, and the MAVProxy/MAVSDK/QGroundControl compatibility tests.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ import numpy as np
 
 from sitl import conventions
 from sitl.link import MavlinkEndpoint, mavlink
+
+from .parameters import ParameterTable
 
 PX4_OFFBOARD = 6 << 16
 IGNORE_ATTITUDE = 128
@@ -34,6 +39,8 @@ class GroundStationFace:
         self.link = MavlinkEndpoint(bind_host=options.host, system_id=1, component_id=1)
         self.targets = {(options.host, port) for port in options.gcs_ports}
         self._next = {"heartbeat": 0.0, "attitude": 0.0, "target": 0.0}
+        self.params = ParameterTable(fc)
+        self.param_file = getattr(options, "param_file", None)
 
     def _send(self, msg) -> None:
         buf = msg.pack(self.link.mav)
@@ -71,10 +78,40 @@ class GroundStationFace:
 
     def handle(self, msg, address) -> None:
         kind = msg.get_type()
+        mav = self.link.mav
         if kind == "SET_ATTITUDE_TARGET":
             self._set_attitude_target(msg, address)
         elif kind == "COMMAND_LONG":
             self._command(msg, address)
+        elif kind == "PARAM_REQUEST_LIST" and msg.target_component in (0, 1):
+            for index, name in enumerate(self.params.names):
+                self._param_value(name, index, address)
+        elif kind == "PARAM_REQUEST_READ" and msg.target_component in (0, 1):
+            name = _text(msg.param_id)
+            names = self.params.names
+            if not name and 0 <= msg.param_index < len(names):
+                name = names[msg.param_index]
+            if name in names:
+                self._param_value(name, names.index(name), address)
+        elif kind == "PARAM_SET" and msg.target_component in (0, 1):
+            name = _text(msg.param_id)
+            if name in self.params.names:
+                self.params.set(name, float(msg.param_value))
+                self._param_value(name, self.params.names.index(name), address)
+        elif kind == "MISSION_REQUEST_LIST":
+            self.link.send(mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                    0, getattr(msg, "mission_type", 0)), address)
+        elif kind == "PING" and msg.target_system == 0:
+            self.link.send(mav.ping_encode(msg.time_usec, msg.seq, msg.get_srcSystem(),
+                                           msg.get_srcComponent()), address)
+        elif kind == "TIMESYNC" and msg.tc1 == 0:
+            now_ns = time.monotonic_ns()
+            self.link.send(mav.timesync_encode(now_ns, msg.ts1), address)
+
+    def _param_value(self, name: str, index: int, address) -> None:
+        self.link.send(self.link.mav.param_value_encode(
+            name.encode(), self.params.get(name), mavlink.MAV_PARAM_TYPE_REAL32,
+            len(self.params.names), index), address)
 
     def _set_attitude_target(self, msg, address) -> None:
         if msg.target_system not in (0, 1) or msg.type_mask & IGNORE_ATTITUDE:
@@ -101,6 +138,12 @@ class GroundStationFace:
         if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.fc.armed = msg.param1 >= 0.5
             result = mavlink.MAV_RESULT_ACCEPTED
+        elif msg.command == mavlink.MAV_CMD_PREFLIGHT_STORAGE and round(msg.param1) == 1:
+            if self.param_file:
+                self.params.save(self.param_file)
+                result = mavlink.MAV_RESULT_ACCEPTED
+            else:
+                result = mavlink.MAV_RESULT_DENIED
         self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
 
     def statustext(self, text: str, address=None) -> None:
@@ -115,3 +158,9 @@ class GroundStationFace:
 
     def close(self) -> None:
         self.link.close()
+
+
+def _text(raw) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", errors="replace")
+    return raw.rstrip("\x00")

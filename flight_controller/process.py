@@ -42,6 +42,7 @@ class FcOptions:
     initial_brakes_nm: tuple | None = None  # (u_1, u_3 = u_4): integrators start there
     duration_s: float | None = None  # stop after this much simulated time (None: until told)
     idle_exit_s: float | None = None  # stop after this long without sensors, once started
+    param_file: str | None = None  # where MAV_CMD_PREFLIGHT_STORAGE saves the parameters
 
 
 

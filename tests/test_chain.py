@@ -46,12 +46,25 @@ def chain(tmp_path_factory):
     gcs.send(gcs.mav.command_long_encode(1, 1, 31000, 0, 0, 0, 0, 0, 0, 0, 0), fc_address)
     ack, _ = _wait_for(gcs, "COMMAND_ACK", 10)
     attitude, _ = _wait_for(gcs, "ATTITUDE", 10)
+    gcs.send(gcs.mav.param_request_list_encode(1, 1), fc_address)
+    listed, _ = _wait_for(gcs, "PARAM_VALUE", 10)
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", 90.0, 9), fc_address)
+    accepted, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KP_BETA"
+                            and m.param_value == 90.0)
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", -5.0, 9), fc_address)
+    refused, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KP_BETA")
+    gcs.send(gcs.mav.mission_request_list_encode(1, 1, 0), fc_address)
+    missions, _ = _wait_for(gcs, "MISSION_COUNT", 10)
+    gcs.send(gcs.mav.ping_encode(123, 7, 0, 0), fc_address)
+    ping, _ = _wait_for(gcs, "PING", 10)
     code_sitl, err_sitl = finish(sitl, timeout=300)
     code_fc, err_fc = finish(fc, timeout=60)
     gcs.close()
     assert code_sitl == 0, err_sitl
     assert code_fc == 0, err_fc
     return {"heartbeat": heartbeat, "target": target, "ack": ack, "attitude": attitude,
+            "listed": listed, "accepted": accepted, "refused": refused, "missions": missions,
+            "ping": ping,
             "sitl": json.loads((tmp / "sitl.json").read_text()),
             "fc": json.loads((tmp / "fc.json").read_text())}
 
@@ -79,3 +92,14 @@ def test_set_attitude_target_moves_beta_r(chain):
 
 def test_unsupported_command_is_acknowledged_as_such(chain):
     assert chain["ack"].command == 31000 and chain["ack"].result == 3  # MAV_RESULT_UNSUPPORTED
+
+
+def test_parameter_protocol_sets_and_refuses(chain):
+    assert chain["listed"].param_count == 8
+    assert chain["accepted"].param_value == 90.0
+    assert chain["refused"].param_value == 90.0  # -5 is out of range: unchanged
+
+
+def test_mission_count_zero_and_ping(chain):
+    assert chain["missions"].count == 0
+    assert chain["ping"].seq == 7 and chain["ping"].time_usec == 123
