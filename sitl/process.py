@@ -232,7 +232,7 @@ class Sitl:
                 self.stats.lockstep_losses += 1
                 self._statustext("SITL: flight controller silent, brakes released",
                                  mavlink.MAV_SEVERITY_WARNING)
-        elif opts.free_run:
+        elif opts.free_run or self.stats.lockstep_losses:  # after a loss: carry on, in real time
             self._heard_controls = False
             self._poll(0.0, time_usec)
             self.lockstep = self._heard_controls  # from the next step on

@@ -217,3 +217,22 @@ def test_help_explains_and_bad_options_are_refused():
     bad = subprocess.run([sys.executable, "-m", "sitl", "--speed", "0"], cwd=ROOT,
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "--speed '0': must be > 0" in bad.stderr
+
+
+def test_flight_controller_loss_releases_the_brakes_and_carries_on(tmp_path):
+    """The minimal FC stops answering after ~1 s of wall time; the SITL reports the loss and
+    keeps flying in real time with the brakes released until its duration."""
+    hil, truth = free_ports(2)
+    stats = tmp_path / "loss.json"
+    fc = start_minimal_fc(hil, "--idle-exit", "30")
+    sitl = start_sitl(hil, truth, "--speed", "1", "--duration", "4", "--lockstep-timeout", "0.5",
+                      "--stats", str(stats))
+    time.sleep(1.5)
+    fc.kill()
+    code, err = finish(sitl, timeout=60)
+    fc.communicate()
+    assert code == 0, err
+    result = json.loads(stats.read_text())
+    assert result["lockstep_losses"] == 1
+    assert result["sim_time_s"] == pytest.approx(4.0)
+    assert 0 < result["lockstep_steps"] < result["steps"]
