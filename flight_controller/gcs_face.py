@@ -3,16 +3,21 @@
 Identity sysid 1, compid 1, MAV_TYPE_KITE (there is no autogyro type), MAV_AUTOPILOT_GENERIC;
 HEARTBEAT custom_mode in PX4's layout with main mode 6 (offboard) since the reference comes
 from outside. Sent to UDP 14550 and 14540 (+10 x instance) and to every station heard from, at
-wall-clock rates (telemetry is for people and stations, whatever the simulation speed):
-HEARTBEAT 1 Hz, ATTITUDE 50 Hz (the estimate), ATTITUDE_TARGET 10 Hz (the active reference).
+wall-clock rates (telemetry is for people and stations, whatever the simulation speed),
+each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz, ATTITUDE 50 Hz (the
+estimate), ATTITUDE_TARGET 10 Hz (the active reference), GLOBAL_POSITION_INT,
+LOCAL_POSITION_NED and VFR_HUD 5 Hz; HOME_POSITION and AUTOPILOT_VERSION on request
+(REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES).
 In: SET_ATTITUDE_TARGET sets (beta_r, xi_r, chi_r) through MODEL.md §8 (pitch = beta, roll =
 -xi, yaw = -chi), honouring type_mask bit 7 (ignore attitude); a zero quaternion or a reference
-outside the limits is refused with a STATUSTEXT. COMMAND_LONG: ARM/DISARM (400) and
-PREFLIGHT_STORAGE (245, param1 = 1 saves the parameters when a file is configured) are
+outside the limits is refused with a STATUSTEXT. COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE,
+REQUEST_AUTOPILOT_CAPABILITIES, SET_MESSAGE_INTERVAL, DO_SET_MODE (always offboard), ARM/DISARM
+and PREFLIGHT_STORAGE (param1 = 1 saves the parameters when a file is configured) are
 acknowledged; other commands get MAV_RESULT_UNSUPPORTED. The parameter protocol (every gain,
-see parameters.py); MISSION_REQUEST_LIST -> MISSION_COUNT 0; PING and TIMESYNC answered.
-Still to come with the flight-controller issue: the rest of INTERFACES.md's commands and
-telemetry, and the MAVProxy/MAVSDK/QGroundControl compatibility tests.
+see parameters.py); MISSION_REQUEST_LIST -> MISSION_COUNT 0; PING and TIMESYNC answered;
+FILE_TRANSFER_PROTOCOL refused with a NAK. Still to come with the flight-controller issue:
+ESC_STATUS/NAMED_VALUE_FLOAT/GPS_RAW_INT, link-loss behaviour and the MAVProxy, MAVSDK and
+QGroundControl compatibility tests.
 """
 
 from __future__ import annotations
@@ -29,8 +34,16 @@ from .parameters import ParameterTable
 
 PX4_OFFBOARD = 6 << 16
 IGNORE_ATTITUDE = 128
+FTP_NAK, FTP_ERROR_UNKNOWN_COMMAND = 129, 7
 IGNORE_RATES = 7  # type_mask bits 0-2: the body rates are not part of the target
 LIMITS_DEG = {"beta": (0.0, 15.0), "xi": (-10.0, 10.0), "chi": (-30.0, 30.0)}
+DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0, mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 50.0, mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 10.0,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 5.0, mavlink.MAVLINK_MSG_ID_VFR_HUD: 5.0,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.0, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: 0.0,
+}
 
 
 class GroundStationFace:
@@ -38,7 +51,10 @@ class GroundStationFace:
         self.fc = fc
         self.link = MavlinkEndpoint(bind_host=options.host, system_id=1, component_id=1)
         self.targets = {(options.host, port) for port in options.gcs_ports}
-        self._next = {"heartbeat": 0.0, "attitude": 0.0, "target": 0.0}
+        self._next: dict[int, float] = {}
+        self.rates = dict(DEFAULT_RATES_HZ)
+        self.home = options.home
+        self.boot_ms = 0
         self.params = ParameterTable(fc)
         self.param_file = getattr(options, "param_file", None)
 
@@ -47,42 +63,79 @@ class GroundStationFace:
         for address in self.targets:
             self.link.send_bytes(buf, address)
 
-    def _due(self, what: str, now: float, rate_hz: float) -> bool:
-        if now < self._next[what]:
-            return False
-        self._next[what] = now + 1.0 / rate_hz
-        return True
-
     def service(self, sim_time_s: float) -> None:
-        """Answers what arrived and sends what is due."""
+        """Answers what arrived and sends what is due (wall-clock rates)."""
         for msg, address, _ in self.link.receive(0.0):
             self.targets.add(address)
             self.handle(msg, address)
         now = time.monotonic()
-        boot_ms = int(sim_time_s * 1000) & 0xFFFFFFFF
-        mav = self.link.mav
-        if self._due("heartbeat", now, 1.0):
+        self.boot_ms = int(sim_time_s * 1000) & 0xFFFFFFFF
+        for msg_id, rate in self.rates.items():
+            if rate > 0.0 and now >= self._next.get(msg_id, 0.0):
+                self._next[msg_id] = now + 1.0 / rate
+                msg = self._build(msg_id)
+                if msg is not None:
+                    self._send(msg)
+
+    def _build(self, msg_id: int):
+        """The message msg_id as it stands now, or None if there is nothing to say yet."""
+        mav, fc, boot_ms = self.link.mav, self.fc, self.boot_ms
+        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
             base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-            if self.fc.armed:
+            if fc.armed:
                 base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-            self._send(mav.heartbeat_encode(mavlink.MAV_TYPE_KITE, mavlink.MAV_AUTOPILOT_GENERIC,
-                                            base, PX4_OFFBOARD, mavlink.MAV_STATE_ACTIVE))
-        if self.fc.ekf.initialised and self._due("attitude", now, 50.0):
-            roll, pitch, yaw = self.fc.ekf.euler
-            self._send(mav.attitude_encode(boot_ms, roll, pitch, yaw, 0.0, 0.0, 0.0))
-        if self._due("target", now, 10.0):
-            roll, pitch, yaw = conventions.euler_from_model(*self.fc.reference_rad)
+            return mav.heartbeat_encode(mavlink.MAV_TYPE_KITE, mavlink.MAV_AUTOPILOT_GENERIC,
+                                        base, PX4_OFFBOARD, mavlink.MAV_STATE_ACTIVE)
+        if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET:
+            roll, pitch, yaw = conventions.euler_from_model(*fc.reference_rad)
             q = conventions.quaternion_from_euler(roll, pitch, yaw)
-            self._send(mav.attitude_target_encode(boot_ms, IGNORE_RATES,
-                                                  [float(c) for c in q], 0.0, 0.0, 0.0, 0.0))
+            return mav.attitude_target_encode(boot_ms, IGNORE_RATES, [float(c) for c in q],
+                                              0.0, 0.0, 0.0, 0.0)
+        if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
+            sensors = 0x1 | 0x2 | 0x4 | 0x8 | 0x20  # gyro, accel, mag, baro, GPS
+            return mav.sys_status_encode(sensors, sensors, sensors, 0, 0, -1, -1, 0, 0, 0, 0, 0,
+                                         0)
+        if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
+            lat, lon, alt = self.home
+            return mav.home_position_encode(int(lat * 1e7), int(lon * 1e7), int(alt * 1000),
+                                            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0)
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            caps = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+                    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT)
+            return mav.autopilot_version_encode(caps, 1, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
+                                                0)
+        if not fc.ekf.initialised:
+            return None
+        roll, pitch, yaw = fc.ekf.euler
+        if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
+            return mav.attitude_encode(boot_ms, roll, pitch, yaw, 0.0, 0.0, 0.0)
+        n, e, d = fc.ekf.position_ned
+        vn, ve, vd = fc.ekf.velocity_ned
+        if msg_id == mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            return mav.local_position_ned_encode(boot_ms, n, e, d, vn, ve, vd)
+        if msg_id == mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat, lon, alt = conventions.geodetic_from_ned(n, e, d, *self.home)
+            return mav.global_position_int_encode(
+                boot_ms, int(lat * 1e7), int(lon * 1e7), int(alt * 1000), int(-d * 1000),
+                _int16(vn * 100), _int16(ve * 100), _int16(vd * 100),
+                int(math.degrees(yaw) % 360 * 100))
+        if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
+            speed = math.hypot(vn, ve)
+            return mav.vfr_hud_encode(speed, speed, int(math.degrees(yaw) % 360), 0,
+                                      -d + self.home[2], -vd)
+        return None
 
     def handle(self, msg, address) -> None:
         kind = msg.get_type()
         mav = self.link.mav
         if kind == "SET_ATTITUDE_TARGET":
             self._set_attitude_target(msg, address)
-        elif kind == "COMMAND_LONG":
+        elif kind in ("COMMAND_LONG", "COMMAND_INT"):
             self._command(msg, address)
+        elif kind == "FILE_TRANSFER_PROTOCOL":
+            self._ftp_nak(msg, address)
         elif kind == "PARAM_REQUEST_LIST" and msg.target_component in (0, 1):
             for index, name in enumerate(self.params.names):
                 self._param_value(name, index, address)
@@ -107,6 +160,19 @@ class GroundStationFace:
         elif kind == "TIMESYNC" and msg.tc1 == 0:
             now_ns = time.monotonic_ns()
             self.link.send(mav.timesync_encode(now_ns, msg.ts1), address)
+
+    def _ftp_nak(self, msg, address) -> None:
+        """No file system here: every FTP request is refused, so stations fall back at once
+        (MAVProxy to the parameter protocol)."""
+        request = bytes(msg.payload)
+        payload = bytearray(251)
+        payload[0:3] = request[0:3]  # seq, session
+        payload[3] = FTP_NAK
+        payload[4] = 1  # size of the data: one error code
+        payload[5] = request[3] if len(request) > 3 else 0  # the refused opcode
+        payload[12] = FTP_ERROR_UNKNOWN_COMMAND
+        self.link.send(self.link.mav.file_transfer_protocol_encode(
+            0, msg.get_srcSystem(), msg.get_srcComponent(), list(payload)), address)
 
     def _param_value(self, name: str, index: int, address) -> None:
         self.link.send(self.link.mav.param_value_encode(
@@ -135,7 +201,24 @@ class GroundStationFace:
         if msg.target_system not in (0, 1):
             return
         result = mavlink.MAV_RESULT_UNSUPPORTED
-        if msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
+        if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
+            reply = self._build(int(msg.param1)) if int(msg.param1) in self.rates else None
+            result = mavlink.MAV_RESULT_ACCEPTED if reply is not None else \
+                mavlink.MAV_RESULT_DENIED
+            self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
+            if reply is not None:
+                self.link.send(reply, address)
+            return
+        if msg.command == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            self.link.send(self.link.mav.command_ack_encode(msg.command,
+                                                            mavlink.MAV_RESULT_ACCEPTED), address)
+            self.link.send(self._build(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION), address)
+            return
+        if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
+            result = self._set_interval(int(msg.param1), msg.param2)
+        elif msg.command == mavlink.MAV_CMD_DO_SET_MODE:
+            result = mavlink.MAV_RESULT_ACCEPTED  # always offboard: the reference is external
+        elif msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.fc.armed = msg.param1 >= 0.5
             result = mavlink.MAV_RESULT_ACCEPTED
         elif msg.command == mavlink.MAV_CMD_PREFLIGHT_STORAGE and round(msg.param1) == 1:
@@ -145,6 +228,17 @@ class GroundStationFace:
             else:
                 result = mavlink.MAV_RESULT_DENIED
         self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
+
+    def _set_interval(self, msg_id: int, interval_us: float) -> int:
+        if msg_id not in self.rates or not math.isfinite(interval_us):
+            return mavlink.MAV_RESULT_DENIED
+        if interval_us == 0:
+            self.rates[msg_id] = DEFAULT_RATES_HZ[msg_id]
+        elif interval_us < 0:
+            self.rates[msg_id] = 0.0
+        else:
+            self.rates[msg_id] = min(1e6 / interval_us, 100.0)
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def statustext(self, text: str, address=None) -> None:
         msg = self.link.mav.statustext_encode(mavlink.MAV_SEVERITY_WARNING, text.encode()[:50])
@@ -158,6 +252,10 @@ class GroundStationFace:
 
     def close(self) -> None:
         self.link.close()
+
+
+def _int16(value: float) -> int:
+    return int(min(32767, max(-32768, round(value))))
 
 
 def _text(raw) -> str:

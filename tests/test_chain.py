@@ -57,6 +57,12 @@ def chain(tmp_path_factory):
     missions, _ = _wait_for(gcs, "MISSION_COUNT", 10)
     gcs.send(gcs.mav.ping_encode(123, 7, 0, 0), fc_address)
     ping, _ = _wait_for(gcs, "PING", 10)
+    gcs.send(gcs.mav.command_long_encode(1, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0), fc_address)
+    version, _ = _wait_for(gcs, "AUTOPILOT_VERSION", 10)
+    gcs.send(gcs.mav.file_transfer_protocol_encode(0, 1, 1, [1, 0, 0, 3] + [0] * 247),
+             fc_address)
+    ftp, _ = _wait_for(gcs, "FILE_TRANSFER_PROTOCOL", 10)
+    position, _ = _wait_for(gcs, "GLOBAL_POSITION_INT", 10)
     code_sitl, err_sitl = finish(sitl, timeout=300)
     code_fc, err_fc = finish(fc, timeout=60)
     gcs.close()
@@ -64,7 +70,7 @@ def chain(tmp_path_factory):
     assert code_fc == 0, err_fc
     return {"heartbeat": heartbeat, "target": target, "ack": ack, "attitude": attitude,
             "listed": listed, "accepted": accepted, "refused": refused, "missions": missions,
-            "ping": ping,
+            "ping": ping, "version": version, "ftp": ftp, "position": position,
             "sitl": json.loads((tmp / "sitl.json").read_text()),
             "fc": json.loads((tmp / "fc.json").read_text())}
 
@@ -103,3 +109,14 @@ def test_parameter_protocol_sets_and_refuses(chain):
 def test_mission_count_zero_and_ping(chain):
     assert chain["missions"].count == 0
     assert chain["ping"].seq == 7 and chain["ping"].time_usec == 123
+
+
+def test_autopilot_version_on_request_and_ftp_refused(chain):
+    assert chain["version"].capabilities & 0x2000  # MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    payload = bytes(chain["ftp"].payload)
+    assert payload[3] == 129 and payload[5] == 3  # NAK of the request's opcode
+
+
+def test_global_position_from_the_estimate(chain):
+    pos = chain["position"]
+    assert pos.relative_alt > 800_000  # mm: the vehicle flies ~900 m up
