@@ -91,6 +91,7 @@ def main(argv=None) -> int:
     stats = {"sim_time_s": fc.sim_time_s, "control_updates": len(periods) + 1,
              "euler_deg": np.degrees(fc.ekf.euler).tolist() if fc.ekf.initialised else None,
              "reference_deg": np.degrees(fc.reference_rad).tolist(),
+             "parameters": {name: fc.face.params.get(name) for name in fc.face.params.names},
              "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
              if periods.size else None}
     print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
