@@ -5,13 +5,16 @@ parameters, changes a gain with `param set`, and its `attitude` command moves be
 import json
 import shutil
 import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
 
-MAVPROXY = shutil.which("mavproxy.py")
+_BESIDE = Path(sys.executable).parent / "mavproxy.py"  # a venv's scripts need not be on PATH
+MAVPROXY = str(_BESIDE) if _BESIDE.exists() else shutil.which("mavproxy.py")
 pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed "
                                 "(the README's test command installs it)")
 
