@@ -56,7 +56,7 @@ class GroundStationFace:
         self.home = options.home
         self.boot_ms = 0
         self.params = ParameterTable(fc)
-        self.param_file = getattr(options, "param_file", None)
+        self.param_file = options.param_file
 
     def _send(self, msg) -> None:
         buf = msg.pack(self.link.mav)
@@ -184,16 +184,14 @@ class GroundStationFace:
             return
         q = np.asarray(msg.q, dtype=float)
         if not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-6:
-            self.statustext("FC: SET_ATTITUDE_TARGET refused: zero or invalid quaternion",
-                            address)
+            self.statustext("FC: attitude target refused: zero quaternion")
             return
         xi, beta, chi = conventions.model_from_euler(*conventions.euler_from_quaternion(q))
         values = {"xi": math.degrees(xi), "beta": math.degrees(beta), "chi": math.degrees(chi)}
         for name, value in values.items():
             low, high = LIMITS_DEG[name]
             if not low <= value <= high:
-                self.statustext(f"FC: {name}_r {value:.1f} deg outside [{low:g}, {high:g}]",
-                                address)
+                self.statustext(f"FC: {name}_r {value:.1f} deg outside [{low:g}, {high:g}]")
                 return
         self.fc.reference_rad = [xi, beta, chi]
 
@@ -240,11 +238,10 @@ class GroundStationFace:
             self.rates[msg_id] = min(1e6 / interval_us, 100.0)
         return mavlink.MAV_RESULT_ACCEPTED
 
-    def statustext(self, text: str, address=None) -> None:
-        msg = self.link.mav.statustext_encode(mavlink.MAV_SEVERITY_WARNING, text.encode()[:50])
-        if address is not None:
-            self.link.send(msg, address)
-        self._send(msg)
+    def statustext(self, text: str) -> None:
+        """To every station (the one that caused it is among them: it has talked to us)."""
+        self._send(self.link.mav.statustext_encode(mavlink.MAV_SEVERITY_WARNING,
+                                                   text.encode()[:50]))
 
     def forward_statustext(self, msg) -> None:
         text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
