@@ -53,6 +53,10 @@ def chain(tmp_path_factory):
                             and m.param_value == 90.0)
     gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", -5.0, 9), fc_address)
     refused, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KP_BETA")
+    gcs.send(gcs.mav.param_request_read_encode(1, 1, b"", 3), fc_address)  # QGC's re-reads
+    by_index, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_index == 3)
+    gcs.send(gcs.mav.param_request_read_encode(1, 1, b"KI_CHI", -1), fc_address)
+    by_name, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KI_CHI")
     gcs.send(gcs.mav.mission_request_list_encode(1, 1, 0), fc_address)
     missions, _ = _wait_for(gcs, "MISSION_COUNT", 10)
     gcs.send(gcs.mav.ping_encode(123, 7, 0, 0), fc_address)
@@ -70,6 +74,7 @@ def chain(tmp_path_factory):
     assert code_fc == 0, err_fc
     return {"heartbeat": heartbeat, "target": target, "ack": ack, "attitude": attitude,
             "listed": listed, "accepted": accepted, "refused": refused, "missions": missions,
+            "by_index": by_index, "by_name": by_name,
             "ping": ping, "version": version, "ftp": ftp, "position": position,
             "sitl": json.loads((tmp / "sitl.json").read_text()),
             "fc": json.loads((tmp / "fc.json").read_text())}
@@ -120,3 +125,9 @@ def test_autopilot_version_on_request_and_ftp_refused(chain):
 def test_global_position_from_the_estimate(chain):
     pos = chain["position"]
     assert pos.relative_alt > 800_000  # mm: the vehicle flies ~900 m up
+
+
+def test_parameter_re_reads_by_index_and_by_name(chain):
+    """QGroundControl re-reads missing parameters one by one after the list."""
+    assert chain["by_index"].param_id == "KI_XI" and chain["by_index"].param_count == 8
+    assert chain["by_name"].param_index == 5 and chain["by_name"].param_value == 2.0
