@@ -25,22 +25,27 @@ def free_ports(n: int) -> list[int]:
     return ports
 
 
-def start_sitl(hil_port: int, truth_port: int, *args: str, ready_timeout: float = 120.0):
-    """Starts `python -m sitl` and waits for its ready line; returns the Popen."""
-    proc = subprocess.Popen([sys.executable, "-m", "sitl", "--hil-port", str(hil_port),
-                             "--truth-port", str(truth_port), *args], cwd=ROOT,
-                            stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + ready_timeout
+def _start_and_wait(args: list[str], ready_prefix: str, timeout: float):
+    """Starts `python -m ARGS` and waits for the line that says it is ready."""
+    proc = subprocess.Popen([sys.executable, "-m", *args], cwd=ROOT, stderr=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + timeout
     seen = []
     while time.monotonic() < deadline:
         line = proc.stderr.readline()
-        if line.startswith("autogyro-sitl: ready"):
+        if line.startswith(ready_prefix):
             return proc
         seen.append(line)
         if not line and proc.poll() is not None:
-            raise RuntimeError(f"SITL exited {proc.returncode}: {''.join(seen)}")
+            raise RuntimeError(f"{args[0]} exited {proc.returncode}: {''.join(seen)}")
     proc.kill()
-    raise RuntimeError("SITL did not become ready")
+    raise RuntimeError(f"{args[0]} did not become ready")
+
+
+def start_sitl(hil_port: int, truth_port: int, *args: str, ready_timeout: float = 120.0):
+    """Starts `python -m sitl` and waits for its ready line; returns the Popen."""
+    return _start_and_wait(["sitl", "--hil-port", str(hil_port), "--truth-port",
+                            str(truth_port), *args], "autogyro-sitl: ready", ready_timeout)
 
 
 def start_minimal_fc(hil_port: int, *args: str):
@@ -67,20 +72,8 @@ def run_pair(tmp_path: Path, name: str, sitl_args=(), fc_args=()) -> dict:
 
 def start_fc(hil_port: int, *args: str, ready_timeout: float = 60.0):
     """Starts `python -m flight_controller` and waits for its ready line."""
-    proc = subprocess.Popen([sys.executable, "-m", "flight_controller", "--sitl-port",
-                             str(hil_port), *args], cwd=ROOT, stderr=subprocess.PIPE,
-                            stdout=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + ready_timeout
-    seen = []
-    while time.monotonic() < deadline:
-        line = proc.stderr.readline()
-        if line.startswith("autogyro-fc: ready"):
-            return proc
-        seen.append(line)
-        if not line and proc.poll() is not None:
-            raise RuntimeError(f"FC exited {proc.returncode}: {''.join(seen)}")
-    proc.kill()
-    raise RuntimeError("FC did not become ready")
+    return _start_and_wait(["flight_controller", "--sitl-port", str(hil_port), *args],
+                           "autogyro-fc: ready", ready_timeout)
 
 
 def free_instance() -> int:
