@@ -1,0 +1,38 @@
+"""The control loop keeps its rate while a ground station floods the flight controller
+(thousands of parameter reads a second, each answered), in real time with the SITL."""
+
+import json
+import time
+
+from sitl.link import MavlinkEndpoint
+from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+
+FLOOD_S = 6.0
+
+
+def test_control_period_p99_under_a_flood(tmp_path):
+    hil, truth = free_ports(2)
+    instance = free_instance()
+    stats = tmp_path / "fc.json"
+    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
+                  "--idle-exit", "3", "--stats", str(stats))
+    sitl = start_sitl(hil, truth, "--speed", "1", "--duration", str(FLOOD_S + 3))
+    gcs = MavlinkEndpoint(bind_port=14550 + 10 * instance, system_id=255, component_id=190)
+    address = None
+    while address is None:
+        address = next((a for m, a, _ in gcs.receive(0.1) if m.get_type() == "HEARTBEAT"), None)
+    request = gcs.mav.param_request_read_encode(1, 1, b"KP_BETA", -1).pack(gcs.mav)
+    sent, replies, start = 0, 0, time.monotonic()
+    while time.monotonic() - start < FLOOD_S:
+        for _ in range(30):
+            gcs.send_bytes(request, address)
+            sent += 1
+        replies += sum(m.get_type() == "PARAM_VALUE" for m, _, _ in gcs.receive(0.0))
+        time.sleep(0.005)
+    finish(sitl, timeout=60)
+    finish(fc, timeout=30)
+    gcs.close()
+    rate = sent / FLOOD_S
+    result = json.loads(stats.read_text())
+    assert rate > 2000 and replies > 0.5 * sent  # a real flood, and it was served
+    assert result["control_period_p99_ms"] < 15.0  # 100 Hz on a 250 Hz grid: 8 or 12 ms
