@@ -116,3 +116,11 @@ def control(gains: AttitudeGains, state: Integrators, attitude, reference,
         chi=_next_integral(state.chi, e_c, dt, gains.ki_chi, span, yaw_winding),
     )
     return ControlOutput(clipped, new_state, u_yaw)
+
+
+def initial_integrators(gains: AttitudeGains, brakes_nm) -> Integrators:
+    """Integrators that make the controller's steady output equal a steady braking u_1..u_4
+    (e.g. the trim's): u_1 = Ki_b I_b (beta just above beta_r) and u_3 = u_4 = Ki_c I_c / 2
+    (u_yaw < 0)."""
+    return Integrators(beta=brakes_nm[0] / gains.ki_beta if gains.ki_beta > 0 else 0.0,
+                       chi=2.0 * brakes_nm[2] / gains.ki_chi if gains.ki_chi > 0 else 0.0)

@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from sitl import conventions
-from sitl.link import MavlinkEndpoint, mavlink
+from sitl.link import MavlinkEndpoint, mavlink, mavlink_text, saturate_int16
 
 from .parameters import ParameterTable
 
@@ -119,7 +119,7 @@ class GroundStationFace:
             lat, lon, alt = conventions.geodetic_from_ned(n, e, d, *self.home)
             return mav.global_position_int_encode(
                 boot_ms, int(lat * 1e7), int(lon * 1e7), int(alt * 1000), int(-d * 1000),
-                _int16(vn * 100), _int16(ve * 100), _int16(vd * 100),
+                saturate_int16(vn * 100), saturate_int16(ve * 100), saturate_int16(vd * 100),
                 int(math.degrees(yaw) % 360 * 100))
         if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
             speed = math.hypot(vn, ve)
@@ -140,14 +140,14 @@ class GroundStationFace:
             for index, name in enumerate(self.params.names):
                 self._param_value(name, index, address)
         elif kind == "PARAM_REQUEST_READ" and msg.target_component in (0, 1):
-            name = _text(msg.param_id)
+            name = mavlink_text(msg.param_id)
             names = self.params.names
             if not name and 0 <= msg.param_index < len(names):
                 name = names[msg.param_index]
             if name in names:
                 self._param_value(name, names.index(name), address)
         elif kind == "PARAM_SET" and msg.target_component in (0, 1):
-            name = _text(msg.param_id)
+            name = mavlink_text(msg.param_id)
             if name in self.params.names:
                 self.params.set(name, float(msg.param_value))
                 self._param_value(name, self.params.names.index(name), address)
@@ -249,13 +249,3 @@ class GroundStationFace:
 
     def close(self) -> None:
         self.link.close()
-
-
-def _int16(value: float) -> int:
-    return int(min(32767, max(-32768, round(value))))
-
-
-def _text(raw) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", errors="replace")
-    return raw.rstrip("\x00")

@@ -20,8 +20,9 @@ GAIN_PARAMS = {  # MAVLink name (<= 16 characters) -> AttitudeGains field
     "KP_BETA": "kp_beta", "KI_BETA": "ki_beta", "KP_XI": "kp_xi", "KI_XI": "ki_xi",
     "KP_CHI": "kp_chi", "KI_CHI": "ki_chi", "U_MIN_NM": "u_min_nm", "U_MAX_NM": "u_max_nm",
 }
-LIMITS = {name: (f.metadata["min"], f.metadata["max"]) for f in fields(AttitudeGains)
-          for name, field_name in GAIN_PARAMS.items() if field_name == f.name}
+_META = {f.name: f.metadata for f in fields(AttitudeGains)}
+LIMITS = {name: (_META[field_name]["min"], _META[field_name]["max"])
+          for name, field_name in GAIN_PARAMS.items()}
 
 
 class ParameterTable:

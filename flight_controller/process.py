@@ -20,7 +20,7 @@ from sitl import conventions
 from sitl.hil import encode_controls
 from sitl.link import LOOPBACK, MavlinkEndpoint, mavlink
 
-from .attitude import AttitudeGains, Integrators, control
+from .attitude import AttitudeGains, Integrators, control, initial_integrators
 from .estimator import EstimatorParams, NavigationEkf
 from .gcs_face import GroundStationFace
 
@@ -64,8 +64,8 @@ class FlightController:
         if brakes is None:
             self.integrators = Integrators()
         else:
-            self.integrators = Integrators(beta=brakes[0] / self.gains.ki_beta,
-                                           chi=2.0 * brakes[1] / self.gains.ki_chi)
+            u1, u_lateral = brakes
+            self.integrators = initial_integrators(self.gains, (u1, 0.0, u_lateral, u_lateral))
         self.u = np.zeros(4)
         self.time_usec: int | None = None
         self.reply = None

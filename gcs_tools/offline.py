@@ -12,7 +12,7 @@ from typing import Callable
 
 import numpy as np
 
-from flight_controller.attitude import AttitudeGains, Integrators, control
+from flight_controller.attitude import control, initial_integrators
 from sitl.model import layout
 from sitl.model.model import DivergenceError, Model
 from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, R_MU, R_OMEGA,
@@ -71,14 +71,6 @@ def _row(t, x, u, out, env) -> list:
         row += [out[OUT_ROTOR + i * N_OUT_PER_ROTOR + slot] for i in range(4)]
     row += [out[OUT_TETHER_TENSION], env.wind_speed]
     return row
-
-
-def initial_integrators(gains: AttitudeGains, brakes_nm) -> Integrators:
-    """Integrators that make the controller's steady output equal the trim's braking.
-
-    u_1 = Ki_b I_b (with beta just above beta_r) and u_3 = u_4 = Ki_c I_c / 2 (u_yaw < 0)."""
-    return Integrators(beta=brakes_nm[0] / gains.ki_beta if gains.ki_beta > 0 else 0.0,
-                       chi=2.0 * brakes_nm[2] / gains.ki_chi if gains.ki_chi > 0 else 0.0)
 
 
 def run_offline(scenario: Scenario,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .link import free_udp_ports
 from .model import layout
 from .model.derivative import evaluate
 from .model.model import DivergenceError, Model
@@ -111,18 +112,6 @@ def step_size_table(rows) -> str:
     return "\n".join(lines)
 
 
-def _free_udp_ports(n: int) -> list[int]:
-    import socket
-
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
-    for s in socks:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
-
-
 def run_link_benchmark(sim_seconds: float, speed: str) -> dict:
     """SITL and the minimal flight controller as real processes on loopback; the SITL's stats."""
     import json
@@ -130,7 +119,7 @@ def run_link_benchmark(sim_seconds: float, speed: str) -> dict:
     import sys
     import tempfile
 
-    hil, truth = _free_udp_ports(2)
+    hil, truth = free_udp_ports(2)
     with tempfile.TemporaryDirectory() as tmp:
         stats = f"{tmp}/stats.json"
         fc = subprocess.Popen([sys.executable, "-m", "sitl.minimal_fc", "--sitl-port", str(hil)],

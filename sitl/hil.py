@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import conventions
-from .link import mavlink
+from .link import mavlink, saturate, saturate_int16
 from .truth import Truth
 
 TORQUE_LIMIT_NM = 1.0
@@ -71,20 +71,11 @@ def state_quaternion(mav, time_usec: int, truth: Truth, home):
     g = 9.80665
     specific = truth.c_f @ (truth.acceleration_m_s2 + np.array([0.0, 0.0, 9.81]))
     acc = conventions.to_frd(specific) / g * 1000.0  # mG
-    airspeed = _int(np.linalg.norm(truth.wind_m_s - truth.velocity_m_s) * 100, 0, 65535)
+    airspeed = saturate(np.linalg.norm(truth.wind_m_s - truth.velocity_m_s) * 100, 0, 65535)
     return mav.hil_state_quaternion_encode(
         time_usec, [float(c) for c in q], p, qr, r, int(round(lat * 1e7)),
-        int(round(lon * 1e7)), int(round(alt * 1000)), *(_int16(c * 100) for c in v),
-        airspeed, airspeed, *(_int16(c) for c in acc))
-
-
-def _int(value: float, low: int, high: int) -> int:
-    return int(min(high, max(low, round(float(value)))))
-
-
-def _int16(value: float) -> int:
-    """MAVLink int16 fields saturate instead of wrapping."""
-    return _int(value, -32768, 32767)
+        int(round(lon * 1e7)), int(round(alt * 1000)), *(saturate_int16(c * 100) for c in v),
+        airspeed, airspeed, *(saturate_int16(c) for c in acc))
 
 
 def hil_sensor(mav, time_usec: int, frame, held):
@@ -109,9 +100,10 @@ def hil_gps(mav, time_usec: int, gps):
     if not gps.has_fix:
         return mav.hil_gps_encode(time_usec, gps.fix_type, 0, 0, 0, 65535, 65535, 65535, 0, 0, 0,
                                   65535, gps.satellites_visible)
-    vn, ve, vd = (_int16(c * 100) for c in gps.vel_ned_m_s)
+    vn, ve, vd = (saturate_int16(c * 100) for c in gps.vel_ned_m_s)
     return mav.hil_gps_encode(time_usec, gps.fix_type, int(round(gps.lat_deg * 1e7)),
                               int(round(gps.lon_deg * 1e7)), int(round(gps.alt_m * 1000)),
-                              gps.eph_cm, gps.epv_cm, _int(gps.ground_speed_m_s * 100, 0, 65534),
-                              vn, ve, vd, _int(gps.course_deg * 100, 0, 35999),
+                              gps.eph_cm, gps.epv_cm,
+                              saturate(gps.ground_speed_m_s * 100, 0, 65534),
+                              vn, ve, vd, saturate(gps.course_deg * 100, 0, 35999),
                               gps.satellites_visible)

@@ -38,6 +38,34 @@ def port_is_free(port: int, host: str = LOOPBACK) -> bool:
         probe.close()
 
 
+def free_udp_ports(n: int, host: str = LOOPBACK) -> list[int]:
+    """n UDP ports free right now (bound at once, then released: the OS hands out others next)."""
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind((host, 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def saturate(value: float, low: int, high: int) -> int:
+    """A MAVLink integer field: rounded and held in range instead of wrapping."""
+    return int(min(high, max(low, round(float(value)))))
+
+
+def saturate_int16(value: float) -> int:
+    return saturate(value, -32768, 32767)
+
+
+def mavlink_text(raw) -> str:
+    """A char[] field (param_id, text) as a str without its NUL padding."""
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", errors="replace")
+    return raw.rstrip("\x00")
+
+
 @dataclass
 class LinkCounters:
     received: int = 0

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .model import layout
-from .model.kinematics import frame_rotation
+from .model.kinematics import frame_angular
 from .model.model import StepResult
 from .model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_ANGLE, OUT_TETHER_H,
                             OUT_TETHER_TENSION, OUT_TETHER_V, R_AERO_POWER, R_BRAKE_POWER, R_MU,
@@ -61,19 +61,12 @@ class Truth:
         return values
 
 
-def frame_angular_velocity(x: np.ndarray) -> np.ndarray:
-    """omega_f = xi_dot x2 + beta_dot y1 + chi_dot Z, inertial coordinates."""
-    q, qd = x[: layout.N_Q], x[layout.N_Q:]
-    c_f = np.array(frame_rotation(q[3], q[4], q[5]))
-    y1 = np.array([-math.sin(q[5]), math.cos(q[5]), 0.0])
-    return qd[3] * c_f[0] + qd[4] * y1 + qd[5] * np.array([0.0, 0.0, 1.0])
-
-
 def truth_from_step(step: StepResult, wind, brakes) -> Truth:
     x = step.x
     q = x[: layout.N_Q]
-    c_f = np.array(frame_rotation(q[3], q[4], q[5]))
+    rows, _, omega, _ = frame_angular(q, x[layout.N_Q:])  # the model's own kinematics
+    c_f = np.array(rows)
     return Truth(step.t, x, x[layout.POSITION].copy(), x[layout.N_Q:layout.N_Q + 3].copy(),
                  step.x_dot[layout.N_Q:layout.N_Q + 3].copy(), c_f,
-                 c_f @ frame_angular_velocity(x), q[layout.ATTITUDE].copy(), step.outputs,
+                 c_f @ np.array(omega), q[layout.ATTITUDE].copy(), step.outputs,
                  np.asarray(wind, dtype=float), np.asarray(brakes, dtype=float))

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 from . import conventions
-from .link import MavlinkEndpoint, mavlink
+from .link import MavlinkEndpoint, mavlink, mavlink_text
 from .truth import Truth
 
 SIM_PARAMS = {"SIM_WIND_SPD": (0.0, 60.0), "SIM_WIND_DIR": (-360.0, 360.0)}
@@ -118,14 +118,14 @@ class TruthStream:
                 for index, name in enumerate(self.values):
                     self._param_value(name, index, address)
             elif kind == "PARAM_REQUEST_READ":
-                name = _param_name(msg.param_id)
+                name = mavlink_text(msg.param_id)
                 names = list(self.values)
                 if msg.param_index >= 0 and msg.param_index < len(names) and not name:
                     name = names[msg.param_index]
                 if name in self.values:
                     self._param_value(name, names.index(name), address)
             elif kind == "PARAM_SET":
-                name = _param_name(msg.param_id)
+                name = mavlink_text(msg.param_id)
                 if name not in self.values:
                     self.rejected_param_sets += 1
                     continue
@@ -144,9 +144,3 @@ class TruthStream:
                                                    mavlink.MAV_PARAM_TYPE_REAL32,
                                                    len(self.values), index)
         self.endpoint.send(msg, address)
-
-
-def _param_name(raw) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode("ascii", errors="replace")
-    return raw.rstrip("\x00")

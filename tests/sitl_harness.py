@@ -9,20 +9,13 @@ import sys
 import time
 from pathlib import Path
 
+from sitl.link import free_udp_ports
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def free_ports(n: int) -> list[int]:
-    """n UDP ports free right now (bound once and released; the OS does not reuse them soon)."""
-    socks = []
-    for _ in range(n):
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.bind(("127.0.0.1", 0))
-        socks.append(s)
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
+    return free_udp_ports(n)
 
 
 def _start_and_wait(args: list[str], ready_prefix: str, timeout: float):

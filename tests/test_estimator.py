@@ -6,9 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from flight_controller.attitude import AttitudeGains, control
+from flight_controller.attitude import AttitudeGains, control, initial_integrators
 from flight_controller.estimator import NavigationEkf
-from gcs_tools.offline import initial_integrators
 from sitl import conventions
 from sitl.model.model import Model
 from sitl.model.params import VehicleParams
