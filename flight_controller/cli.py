@@ -29,6 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"the SITL's HIL port, exactly (default {HIL_PORT} + 10 x instance)")
     p.add_argument("--instance", type=int, default=0,
                    help="adds 10*N to every default port (HIL 4560, stations 14550 and 14540)")
+    p.add_argument("--gcs-port", type=int, action="append", metavar="PORT",
+                   help="send telemetry to this ground-station port, exactly (repeatable; "
+                        "default 14550 and 14540 + 10 x instance)")
     p.add_argument("--beta", type=float, default=4.5, help="initial pitch reference, deg (4.5)")
     p.add_argument("--rate", type=float, default=100.0, help="control rate, Hz (default 100)")
     p.add_argument("--disarmed", action="store_true", help="start with the brakes disabled")
@@ -63,7 +66,8 @@ def main(argv=None) -> int:
     if not 0 <= args.instance <= 100:
         raise SystemExit(f"autogyro-fc: error: --instance {args.instance}: must be in [0, 100]")
     options = FcOptions(sitl_port=instance_port(HIL_PORT, args.instance, args.sitl_port),
-                        gcs_ports=tuple(instance_port(p, args.instance) for p in GCS_PORTS),
+                        gcs_ports=tuple(args.gcs_port) if args.gcs_port else
+                        tuple(instance_port(p, args.instance) for p in GCS_PORTS),
                         control_rate_hz=args.rate, beta_ref_deg=args.beta,
                         armed=not args.disarmed, initial_brakes_nm=_brakes(args.initial_brakes),
                         duration_s=args.duration, idle_exit_s=args.idle_exit,

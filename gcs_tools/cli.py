@@ -34,11 +34,26 @@ def build_parser() -> argparse.ArgumentParser:
     run_parser = sub.add_parser(
         "run", help="fly a scenario and write its time series, figures and summary.json",
         description="Flies a scenario file (trim at its initial pitch reference, then its "
-                    "timeline of actions), writes timeseries.npz, the paper's figures and "
-                    "summary.json with every check's result into DIR. Exits 1 when a check "
-                    "fails or the run diverges, 2 on a bad scenario file.")
+                    "timeline of actions). By default through the full MAVLink chain: starts "
+                    "autogyro-sitl and autogyro-fc on free ports, acts as the ground station, "
+                    "logs everything to DIR/NAME.mcap. Writes the paper's figures, "
+                    "timeseries.npz and summary.json with every check's result into DIR. Exits "
+                    "1 when a check fails, the run diverges or a process dies, 2 on a bad "
+                    "scenario file.")
     run_cli.add_arguments(run_parser)
     run_parser.set_defaults(run=run_cli.main)
+
+    from gcs_tools import log_cli
+    log_parser = sub.add_parser(
+        "log", help="inspect (info) or salvage (recover) a run's MCAP log",
+        description="Works on the MCAP logs that `autogyro run` writes.")
+    log_cli.add_log_arguments(log_parser)
+    log_parser.set_defaults(run=log_cli.log_main)
+    plot_parser = sub.add_parser(
+        "plot", help="redraw a run's figures from its MCAP log",
+        description="Reads the /truth channel of a log and draws the same figures as the run.")
+    log_cli.add_plot_arguments(plot_parser)
+    plot_parser.set_defaults(run=log_cli.plot_main)
 
     from sitl import params_cli
     params_parser = sub.add_parser(

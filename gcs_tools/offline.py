@@ -7,7 +7,7 @@ chain must reproduce. Everything is deterministic: no clocks, no random sources 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -19,7 +19,7 @@ from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, 
                                 R_THRUST, wind_vector)
 from sitl.model.trim import Trim, trim
 
-from .scenario import Scenario
+from .scenario import GAIN_KEYS, Scenario
 
 ROTORS = layout.ROTOR_NAMES
 SIGNALS = (("t_s", "beta_deg", "beta_ref_deg", "beta_error_deg", "xi_deg", "chi_deg",
@@ -46,6 +46,7 @@ class _Environment:
     reference_rad: list  # [xi_r, beta_r, chi_r]
     wind_speed: float
     wind_direction: float
+    gains: object  # AttitudeGains
 
     def apply(self, changes: dict) -> None:
         for key, value in changes.items():
@@ -53,6 +54,8 @@ class _Environment:
                 self.wind_speed = value
             elif key == "wind_direction_deg":
                 self.wind_direction = value
+            elif key in GAIN_KEYS:
+                self.gains = replace(self.gains, **{key: value})
             else:
                 self.reference_rad[("xi_ref_deg", "beta_ref_deg", "chi_ref_deg").index(key)] = \
                     math.radians(value)
@@ -83,7 +86,7 @@ def run_offline(scenario: Scenario,
     env = _Environment([0.0, math.radians(scenario.beta_ref_deg),
                         math.radians(params.environment.wind_direction_deg)],
                        params.environment.wind_speed_m_per_s,
-                       params.environment.wind_direction_deg)
+                       params.environment.wind_direction_deg, scenario.gains)
     control_dt = 1.0 / scenario.rate_hz
     n_ticks = int(round(scenario.duration_s * scenario.rate_hz))
     record_every = max(1, int(round(scenario.record_interval_s * scenario.rate_hz)))
@@ -97,7 +100,7 @@ def run_offline(scenario: Scenario,
         t = tick * control_dt
         while pending and pending[0].t_s <= t + 1e-9:
             env.apply(pending.pop(0).changes)
-        command = control(scenario.gains, state, x[layout.ATTITUDE], env.reference_rad,
+        command = control(env.gains, state, x[layout.ATTITUDE], env.reference_rad,
                           control_dt)
         state, u = command.integrators, command.u
         try:

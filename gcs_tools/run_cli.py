@@ -1,89 +1,127 @@
-"""`autogyro run SCENARIO`: fly a scenario, write the time series, figures and summary.json."""
+"""`autogyro run SCENARIO`: fly a scenario, write its log or time series, figures and summary.json.
+
+Default: through the full MAVLink chain (SITL and flight controller as real processes, this
+process the scripted ground station, everything logged to MCAP). --offline: model and
+controller in one process, the controller fed the true attitude (the reference the chain must
+reproduce).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from .chain import run_chain
+from .log_series import estimator_error, series_from_log
 from .offline import SIGNALS, run_offline
 from .plots import attitude_figure, rotor_figure
-from .scenario import ScenarioError, load_scenario
+from .progress import Progress
+from .scenario import Scenario, ScenarioError, load_scenario
 from .verdict import evaluate_check, json_safe, summarize
+
+
+def _speed(text: str) -> str:
+    if text != "max":
+        try:
+            if not float(text) > 0.0:
+                raise ValueError
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"--speed {text!r}: a number > 0 or 'max'") from None
+    return text
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="scenario file (TOML), e.g. scenarios/paper_pitch_step.toml")
     parser.add_argument("--offline", action="store_true",
                         help="model and controller in one process, controller fed the true "
-                             "attitude (the only mode until the MAVLink chain lands)")
+                             "attitude (no processes, no MAVLink; the reference for the chain)")
+    parser.add_argument("--speed", type=_speed, default="max", metavar="max|N",
+                        help="chain runs: max = lockstep as fast as it goes (default), N = N x "
+                             "real time (1 = real time, for connecting MAVProxy or QGC)")
     parser.add_argument("--out", metavar="DIR",
                         help="output directory (default: runs/<scenario name>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-class _Progress:
-    """Progress on stderr: simulated time, real-time factor, current beta. A bar redrawn in
-    place on a terminal; a line every tenth of the run otherwise (logs stay readable)."""
-
-    def __init__(self, duration: float, enabled: bool):
-        self.duration, self.enabled = duration, enabled
-        self.tty = sys.stderr.isatty()
-        self.start = time.perf_counter()
-        self.last_draw = -1.0
-        self.next_line = 0.0
-
-    def __call__(self, t: float, beta_deg: float) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        text = (f"{t:7.0f}/{self.duration:.0f} s  {t / max(now - self.start, 1e-9):5.0f}x "
-                f"real time  beta {beta_deg:6.3f} deg")
-        if self.tty and (now - self.last_draw >= 0.2 or t >= self.duration):
-            self.last_draw = now
-            bar = "#" * int(30 * t / self.duration)
-            sys.stderr.write(f"\r[{bar:<30}] {text}")
-            sys.stderr.flush()
-        elif not self.tty and t >= self.next_line:
-            self.next_line += self.duration / 10.0
-            sys.stderr.write(f"  {text}\n")
-
-    def close(self) -> None:
-        if self.enabled and self.tty:
-            sys.stderr.write("\n")
+def draw_figures(series: dict, out: Path, title: str) -> None:
+    attitude_figure(series, out / "attitude_control.png", title)
+    rotor_figure(series, out / "rotor_states.png", title)
 
 
 def main(args: argparse.Namespace) -> int:
-    if not args.offline:
-        raise ScenarioError("the full MAVLink chain is not available yet: run with --offline")
     scenario = load_scenario(args.scenario, SIGNALS)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     out.mkdir(parents=True, exist_ok=True)
-    progress = _Progress(scenario.duration_s, not args.quiet)
+    (out / "scenario.toml").write_text(scenario.source_text)
+    progress = Progress(scenario.duration_s, not args.quiet)
+    if args.offline:
+        summary, series, title = _offline(scenario, out, progress)
+    else:
+        summary, series, title = _chain(scenario, Path(args.scenario), out, args.speed, progress)
+    progress.close()
+    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+    if series is not None and series["t_s"].size > 1:
+        draw_figures(series, out, title)
+    _report(summary, out)
+    return 0 if summary["passed"] else 1
+
+
+def _judged(scenario: Scenario, series: dict, divergence=None) -> dict:
+    checks = [evaluate_check(c, series) for c in scenario.checks]
+    return summarize(scenario, series, checks, divergence=divergence)
+
+
+def _offline(scenario: Scenario, out: Path, progress) -> tuple[dict, dict, str]:
     start = time.perf_counter()
     result = run_offline(scenario, progress)
-    progress.close()
     wall = time.perf_counter() - start
     series = result.timeseries
     np.savez_compressed(out / "timeseries.npz", **series)
-    checks = [evaluate_check(c, series) for c in scenario.checks]
-    summary = summarize(scenario, series, checks, divergence=result.divergence)
+    summary = _judged(scenario, series, result.divergence)
+    summary["mode"] = "offline"
     summary["wall_time_s"] = wall
     summary["real_time_factor"] = float(series["t_s"][-1]) / wall
     summary["trim"] = {"rotor_speed_rad_s": result.trim.rotor_speed_rad_s.tolist(),
                        "x_c_m": float(result.trim.x[0]), "z_c_m": float(result.trim.x[2]),
                        "pitch_moment_residual_nm": float(result.trim.mean_moment_nm[1])}
-    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
-    (out / "scenario.toml").write_text(scenario.source_text)
-    title = f"{scenario.name}: offline, controller on true attitude"
-    attitude_figure(series, out / "attitude_control.png", title)
-    rotor_figure(series, out / "rotor_states.png", title)
-    _report(summary, out)
-    return 0 if summary["passed"] else 1
+    return summary, series, f"{scenario.name}: offline, controller on true attitude"
+
+
+def _chain(scenario: Scenario, path: Path, out: Path, speed: str, progress):
+    result = run_chain(scenario, path, out, speed, progress)
+    series, estimate = series_from_log(result.log_path)
+    if series["t_s"].size < 2:
+        summary = {"scenario": scenario.name, "checks": [], "diverged": None}
+    else:
+        summary = _judged(scenario, series, result.sitl_stats.get("diverged"))
+        np.savez_compressed(out / "timeseries.npz", **series)
+    summary["mode"] = "chain"
+    summary["failure"] = result.failure
+    summary["passed"] = bool(summary.get("passed")) and result.failure is None
+    summary["log"] = str(result.log_path)
+    summary["wall_time_s"] = result.wall_time_s
+    summary["real_time_factor"] = result.sim_time_s / max(result.wall_time_s, 1e-9)
+    summary["chain"] = _chain_figures(result, series, estimate)
+    title = f"{scenario.name}: full MAVLink chain, controller on the EKF estimate"
+    return summary, (series if series["t_s"].size >= 2 else None), title
+
+
+def _chain_figures(result, series: dict, estimate: dict) -> dict:
+    sitl, fc = result.sitl_stats, result.fc_stats
+    figures = {"sim_time_s": result.sim_time_s,
+               "lockstep_real_time_factor": sitl.get("lockstep_real_time_factor"),
+               "lockstep_resends": sitl.get("resends"), "lockstep_losses":
+                   sitl.get("lockstep_losses"), "stale_controls": sitl.get("stale_controls"),
+               "bad_frames": sitl.get("bad_frames"), "station_resends": result.station_resends,
+               "control_period_p99_ms": fc.get("control_period_p99_ms"),
+               "statustexts": result.statustexts[-20:]}
+    if series["t_s"].size >= 2:
+        figures["estimator_error_deg"] = estimator_error(series, estimate, after_s=10.0)
+    return figures
 
 
 def _report(summary: dict, out: Path) -> None:
@@ -91,7 +129,14 @@ def _report(summary: dict, out: Path) -> None:
         mark = "PASS" if check["passed"] else "FAIL"
         print(f"{mark}  {check['name']}: {check['stat']} of {check['signal']} over "
               f"{check['window_s'][0]:g}-{check['window_s'][1]:g} s = {check['value']:.4g}")
-    if summary["diverged"]:
+    if summary.get("diverged"):
         print(f"FAIL  run diverged: {summary['diverged']}")
-    print(f"{summary['duration_s']:.0f} s simulated in {summary['wall_time_s']:.1f} s "
-          f"({summary['real_time_factor']:.0f}x real time); results in {out}/")
+    if summary.get("failure"):
+        print(f"FAIL  {summary['failure']}")
+    chain = summary.get("chain")
+    if chain and "estimator_error_deg" in chain:
+        e = chain["estimator_error_deg"]
+        print(f"estimator RMS error: xi {e['xi_deg']['rms']:.4f}, beta {e['beta_deg']['rms']:.4f},"
+              f" chi {e['chi_deg']['rms']:.4f} deg over {e['samples']} samples")
+    print(f"{summary.get('duration_s', 0.0):.0f} s simulated in {summary['wall_time_s']:.1f} s "
+          f"({summary['real_time_factor']:.1f}x real time); results in {out}/")

@@ -20,7 +20,8 @@
 
     [[actions]]                       # in time order; each sets one or more of:
     t_s = 2000                        #   beta_ref_deg, xi_ref_deg, chi_ref_deg,
-    beta_ref_deg = 5.0                #   wind_speed_m_per_s, wind_direction_deg
+    beta_ref_deg = 5.0                #   wind_speed_m_per_s, wind_direction_deg, and any
+                                      #   [controller] gain (kp_beta, ki_beta, ..., u_min_nm)
 
     [[checks]]                        # stat of a signal over [from_s, to_s] within [min, max]
     name = "beta holds before the step"
@@ -45,11 +46,12 @@ from flight_controller.attitude import AttitudeGains
 from sitl.model.params import ParameterError, VehicleParams, params_from_dict
 
 STATS = ("mean", "mean_abs", "max", "min", "max_abs", "final", "std")
-ACTION_KEYS = ("beta_ref_deg", "xi_ref_deg", "chi_ref_deg", "wind_speed_m_per_s",
-               "wind_direction_deg")
+GAIN_KEYS = tuple(f.name for f in fields(AttitudeGains))
 ACTION_RANGES = {"beta_ref_deg": (-20.0, 30.0), "xi_ref_deg": (-20.0, 20.0),
                  "chi_ref_deg": (-180.0, 180.0), "wind_speed_m_per_s": (0.0, 60.0),
-                 "wind_direction_deg": (-360.0, 360.0)}
+                 "wind_direction_deg": (-360.0, 360.0),
+                 **{f.name: (f.metadata["min"], f.metadata["max"]) for f in fields(AttitudeGains)}}
+ACTION_KEYS = tuple(ACTION_RANGES)
 
 
 class ScenarioError(ValueError):

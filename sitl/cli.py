@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -60,7 +61,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lockstep-timeout", type=float, default=1.0, metavar="S",
                    help="after S s without an answer, release the brakes and run free (default 1)")
     p.add_argument("--stats", metavar="FILE", help="write the run's statistics as JSON")
+    p.add_argument("--trim-file", metavar="FILE",
+                   help="write the trim (state, steady brakes, rotor speeds) as JSON before "
+                        "the ready line, so a flight controller can start its integrators there")
     return p
+
+
+def _write_trim(path: str, start) -> None:
+    Path(path).write_text(json.dumps({
+        "beta_deg": start.beta_deg, "wind_m_s": start.wind_m_s,
+        "brakes_nm": start.brakes_nm.tolist(), "rotor_speed_rad_s": start.rotor_speed_rad_s.tolist(),
+        "x": start.x.tolist()}) + "\n")
 
 
 def _initial(args) -> tuple[VehicleParams, float]:
@@ -95,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"autogyro-sitl: error: {err}", file=sys.stderr)
         return 2
     install_signal_handlers(sitl)
+    if args.trim_file:
+        _write_trim(args.trim_file, start)
     print(f"autogyro-sitl: ready, HIL on UDP {options.host}:{sitl.hil.port}, truth to "
           f"{options.host}:{options.truth_port}", file=sys.stderr, flush=True)
     try:

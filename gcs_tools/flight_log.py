@@ -1,0 +1,218 @@
+"""The run's MCAP log: one clock (simulation time, ns), crash-safe writing, recovery, a summary.
+
+Channels (INTERFACES.md, MCAP logs):
+    /mavlink/raw/<link>/<rx|tx>   raw MAVLink 2 frames as sent or received (encoding `mavlink`)
+    /mavlink/<link>/<rx|tx>/<TYPE>   each decoded message as JSON
+    /truth, /estimate, /controller, /reference, /events   flat JSON records (NaN -> null)
+    /scene/transforms, /scene/vehicle   foxglove.FrameTransforms and foxglove.SceneUpdate
+Crash safety: the log is written to NAME.mcap.part, flushed (a finished, compressed chunk) at
+least every wall second and every simulated second, and renamed to NAME.mcap when closed. A
+runner killed mid-run leaves the .part file: `autogyro log recover` rewrites its complete
+chunks as a valid file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+PROFILE = "autogyro-sitl"
+FLUSH_WALL_S = 1.0
+FLUSH_SIM_NS = 1_000_000_000
+
+
+def json_bytes(record: dict) -> bytes:
+    """Compact JSON with every non-finite float as null (JavaScript readers reject NaN)."""
+    return json.dumps(_finite(record), separators=(",", ":")).encode()
+
+
+def float32_record(record: dict) -> dict:
+    """A decoded MAVLink message with its float fields at float32 precision (7 significant
+    digits): what the wire carried, in half the characters of a double's repr."""
+    return {k: float(f"{v:.7g}") if isinstance(v, float) and math.isfinite(v) else
+            [float(f"{x:.7g}") if isinstance(x, float) and math.isfinite(x) else x for x in v]
+            if isinstance(v, list) else v for k, v in record.items()}
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, (bytes, bytearray)):
+        return list(value)
+    return value
+
+
+class FlightLog:
+    """Writes one run's log; `close()` finishes it (also after an exception in the run)."""
+
+    def __init__(self, path: str | Path, metadata: dict[str, dict[str, str]], *,
+                 schemas: dict[str, tuple[str, bytes]] | None = None):
+        self.path = Path(path)
+        self.part = self.path.with_name(self.path.name + ".part")
+        self._file = open(self.part, "wb")
+        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+        self._writer.start(profile=PROFILE, library="autogyro-sitl flight_log")
+        for name, data in metadata.items():
+            self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+        self._schemas = {name: self._writer.register_schema(name, encoding, data)
+                         for name, (encoding, data) in (schemas or {}).items()}
+        self._channels: dict[str, int] = {}
+        self.counts: dict[str, int] = {}
+        self._last_ns = 0
+        self._flushed_ns = 0
+        self._flushed_wall = time.monotonic()
+        self.closed = False
+
+    def _channel(self, topic: str, encoding: str, schema: str | None) -> int:
+        channel = self._channels.get(topic)
+        if channel is None:
+            schema_id = self._schemas[schema] if schema else 0
+            channel = self._writer.register_channel(topic, encoding, schema_id)
+            self._channels[topic] = channel
+            self.counts[topic] = 0
+        return channel
+
+    def write(self, topic: str, t_ns: int, data: bytes, *, encoding: str = "json",
+              schema: str | None = None) -> None:
+        """One message at simulation time t_ns (held non-decreasing: one clock)."""
+        t_ns = max(int(t_ns), self._last_ns)
+        self._last_ns = t_ns
+        channel = self._channel(topic, encoding, schema)
+        self._writer.add_message(channel, log_time=t_ns, data=data, publish_time=t_ns,
+                                 sequence=self.counts[topic])
+        self.counts[topic] += 1
+        self._maybe_flush()
+
+    def record(self, topic: str, t_ns: int, record: dict, schema: str | None = None) -> None:
+        self.write(topic, t_ns, json_bytes(record), schema=schema)
+
+    def _maybe_flush(self) -> None:
+        now = time.monotonic()
+        if now - self._flushed_wall >= FLUSH_WALL_S or \
+                self._last_ns - self._flushed_ns >= FLUSH_SIM_NS:
+            self.flush()
+
+    def flush(self) -> None:
+        self._writer.flush()
+        self._flushed_wall, self._flushed_ns = time.monotonic(), self._last_ns
+
+    def close(self) -> Path:
+        """Finishes the file (summary, index) and renames NAME.mcap.part to NAME.mcap."""
+        if not self.closed:
+            self.closed = True
+            self._writer.finish()
+            self._file.close()
+            os.replace(self.part, self.path)
+        return self.path
+
+
+@dataclass
+class LogInfo:
+    """What `autogyro log info` prints."""
+
+    channels: dict[str, dict] = field(default_factory=dict)  # topic -> encoding, schema, count
+    start_ns: int = 0
+    end_ns: int = 0
+    metadata: dict[str, dict] = field(default_factory=dict)
+    messages: int = 0
+
+    @property
+    def duration_s(self) -> float:
+        return (self.end_ns - self.start_ns) * 1e-9
+
+
+class LogError(ValueError):
+    """A log file cannot be read; the message says what to do."""
+
+
+def log_info(path: str | Path) -> LogInfo:
+    path = Path(path)
+    if not path.exists():
+        raise LogError(f"{path}: no such file")
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        try:
+            summary = reader.get_summary()
+        except Exception as err:  # noqa: BLE001 - any damage reads as "not finished"
+            raise LogError(f"{path}: not a complete MCAP file ({err}); "
+                           f"try `autogyro log recover {path}`") from None
+        if summary is None or summary.statistics is None:
+            raise LogError(f"{path}: the file has no summary (was it cut short?); "
+                           f"try `autogyro log recover {path}`")
+        info = LogInfo(start_ns=summary.statistics.message_start_time,
+                       end_ns=summary.statistics.message_end_time,
+                       messages=summary.statistics.message_count)
+        counts = summary.statistics.channel_message_counts
+        for cid, channel in summary.channels.items():
+            schema = summary.schemas.get(channel.schema_id)
+            info.channels[channel.topic] = {"encoding": channel.message_encoding,
+                                            "schema": schema.name if schema else "",
+                                            "count": counts.get(cid, 0)}
+        for meta in reader.iter_metadata():
+            info.metadata[meta.name] = dict(meta.metadata)
+    return info
+
+
+def read_records(path: str | Path, topics: set[str]) -> dict[str, list[dict]]:
+    """The JSON messages of the given topics, in log order."""
+    out: dict[str, list[dict]] = {t: [] for t in topics}
+    with open(path, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=list(topics)):
+            out[channel.topic].append(json.loads(message.data))
+    return out
+
+
+@dataclass(frozen=True)
+class Recovery:
+    path: Path
+    messages: int
+    last_ns: int
+    clean_end: bool  # False: the input stopped mid-record (the usual case after a crash)
+
+
+def recover(source: str | Path, target: str | Path | None = None) -> Recovery:
+    """Copies every complete record of a damaged or unfinished log into a valid MCAP file."""
+    source = Path(source)
+    if target is None:
+        name = source.name.removesuffix(".part").removesuffix(".mcap")
+        target = source.with_name(name + ".recovered.mcap")
+    target = Path(target)
+    schemas: dict[int, int] = {0: 0}
+    channels: dict[int, int] = {}
+    count, last_ns, clean = 0, 0, True
+    with open(source, "rb") as f, open(target, "wb") as out:
+        writer = Writer(out, compression=CompressionType.ZSTD)
+        writer.start(profile=PROFILE, library="autogyro-sitl recover")
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = writer.register_schema(record.name, record.encoding,
+                                                                record.data)
+                elif isinstance(record, Channel) and record.id not in channels:
+                    channels[record.id] = writer.register_channel(
+                        record.topic, record.message_encoding, schemas.get(record.schema_id, 0),
+                        dict(record.metadata))
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    writer.add_message(channels[record.channel_id], record.log_time,
+                                       record.data, record.publish_time, record.sequence)
+                    count += 1
+                    last_ns = max(last_ns, record.log_time)
+                elif isinstance(record, Metadata):
+                    writer.add_metadata(record.name, dict(record.metadata))
+        except Exception:  # noqa: BLE001 - a truncated or corrupt tail ends the salvage
+            clean = False
+        writer.finish()
+    return Recovery(target, count, last_ns, clean)

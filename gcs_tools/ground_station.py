@@ -1,0 +1,266 @@
+"""The scripted ground station of a chain run: listens to the flight controller and the SITL's
+truth stream, logs every frame, and applies the scenario's actions at their simulated times.
+
+Simulated time is the truth stream's time_boot_ms (the SITL owns the clock). An action due at
+t is sent when the first truth sample at or after t arrives; its send time is logged in
+/events. Commands go out the way a person's station sends them:
+    beta/xi/chi_ref_deg      SET_ATTITUDE_TARGET to the flight controller (MODEL.md §8),
+                             resent until its ATTITUDE_TARGET echo agrees
+    wind_speed_m_per_s,      PARAM_SET SIM_WIND_SPD / SIM_WIND_DIR to the SITL's truth port,
+    wind_direction_deg       resent until its PARAM_VALUE echo agrees
+    kp_beta, ki_beta, ...    PARAM_SET of the gain's MAVLink name to the flight controller
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flight_controller.parameters import GAIN_PARAMS
+from sitl import conventions
+from sitl.link import MavlinkEndpoint, mavlink, mavlink_text
+from sitl.model import layout
+from sitl.truth_stream import wind_from_direction_deg
+
+from .flight_log import FlightLog, float32_record, json_bytes
+from .scene import SCENE, TRANSFORMS, Scene
+
+GCS_SYSTEM_ID, GCS_COMPONENT_ID = 255, 190
+RESEND_S = 0.5
+SCENE_INTERVAL_S = 0.5
+PARAM_NAME = {field_name: name for name, field_name in GAIN_PARAMS.items()}
+ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4}
+REFERENCE_KEYS = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
+IGNORE_RATES_AND_THRUST = 0x07 | 0x40
+
+
+@dataclass
+class Pending:
+    """A command not yet confirmed by its echo."""
+
+    kind: str  # "attitude" or "param"
+    target: str  # "fc" or "sitl"
+    name: str
+    value: float | list
+    sent_wall: float = 0.0
+    sends: int = 0
+
+
+@dataclass
+class Counters:
+    truth_samples: int = 0
+    estimate_samples: int = 0
+    resends: int = 0
+    statustexts: list = field(default_factory=list)
+
+
+class ScriptedStation:
+    def __init__(self, log: FlightLog, scene: Scene, gcs: MavlinkEndpoint,
+                 truth: MavlinkEndpoint, reference_deg: list[float], wind_speed: float,
+                 wind_direction_deg: float, record_interval_s: float = 0.1):
+        self.log, self.scene, self.gcs, self.truth_link = log, scene, gcs, truth
+        self.reference_deg = list(reference_deg)  # [xi_r, beta_r, chi_r]
+        self.wind_speed, self.wind_direction = wind_speed, wind_direction_deg
+        self.t_s = 0.0
+        self.truth: dict = {}
+        self.values: dict[str, float] = {}
+        self.fc_address = None
+        self.sitl_address = None
+        self.pending: list[Pending] = []
+        self.counters = Counters()
+        self.record_interval_s = record_interval_s
+        self._next_record = 0.0
+        self._next_scene = 0.0
+
+    # --- receiving ------------------------------------------------------------------------
+    def poll(self, timeout_s: float) -> None:
+        """Handles everything that arrived within timeout_s (on either link)."""
+        select.select([self.gcs.sock, self.truth_link.sock], [], [], timeout_s)
+        for msg, address, _ in self.truth_link.receive(0.0):
+            self.sitl_address = address
+            self._log_frame("truth", "rx", msg)
+            self._on_truth(msg)
+        for msg, address, _ in self.gcs.receive(0.0):
+            if msg.get_srcSystem() == 1 and msg.get_srcComponent() == 1:
+                self.fc_address = address
+            self._log_frame("gcs", "rx", msg)
+            self._on_fc(msg)
+        self._resend_due()
+
+    @property
+    def t_ns(self) -> int:
+        return int(round(self.t_s * 1e9))
+
+    def _log_frame(self, link: str, direction: str, msg) -> None:
+        t_ns = self.t_ns
+        self.log.write(f"/mavlink/raw/{link}/{direction}", t_ns, bytes(msg.get_msgbuf()),
+                       encoding="mavlink")
+        record = msg.to_dict()
+        record.pop("mavpackettype", None)
+        self.log.write(f"/mavlink/{link}/{direction}/{msg.get_type()}", t_ns,
+                       json_bytes(float32_record(record)))
+
+    def _on_truth(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "ATTITUDE":
+            self.t_s = max(self.t_s, msg.time_boot_ms * 1e-3)
+            xi, beta, chi = conventions.model_from_euler(msg.roll, msg.pitch, msg.yaw)
+            self.truth.update(xi_deg=math.degrees(xi), beta_deg=math.degrees(beta),
+                              chi_deg=math.degrees(chi))
+            if "x_c_m" in self.truth and "tension_n" in self.truth and \
+                    self.t_s >= self._next_record - 1e-9:
+                self._next_record = self.t_s + self.record_interval_s
+                self._emit_truth()
+        elif kind == "LOCAL_POSITION_NED":
+            x, y, z = conventions.from_ned((msg.x, msg.y, msg.z))
+            vx, vy, vz = conventions.from_ned((msg.vx, msg.vy, msg.vz))
+            self.truth.update(x_c_m=float(x), y_c_m=float(y), z_c_m=float(z),
+                              vx_m_s=float(vx), vy_m_s=float(vy), vz_m_s=float(vz))
+        elif kind == "NAMED_VALUE_FLOAT":
+            self._on_value(mavlink_text(msg.name), float(msg.value))
+        elif kind == "PARAM_VALUE":
+            self._confirm("sitl", mavlink_text(msg.param_id), float(msg.param_value))
+        elif kind == "STATUSTEXT":
+            self._statustext("sitl", msg)
+
+    def _on_value(self, name: str, value: float) -> None:
+        self.values[name] = value
+        if name == "TETHER_T":
+            self.truth["tension_n"] = value
+        elif name[:1] == "U" and name[1:].isdigit():
+            self.truth[f"u{name[1:]}_nm"] = value
+        else:
+            for prefix, key in (("OMEGA_", "omega_{}_rad_s"), ("THRUST_", "thrust_{}_n"),
+                                ("MU_", "mu_{}")):
+                if name.startswith(prefix) and name[len(prefix):] in layout.ROTOR_NAMES:
+                    self.truth[key.format(name[len(prefix):])] = value
+
+    def _emit_truth(self) -> None:
+        record = dict(self.truth)
+        record["t_s"] = self.t_s
+        record["beta_ref_deg"] = self.reference_deg[1]
+        record["beta_error_deg"] = record["beta_deg"] - self.reference_deg[1]
+        record["wind_speed_m_per_s"] = self.wind_speed
+        self.log.record("/truth", self.t_ns, record)
+        self.counters.truth_samples += 1
+        if self.t_s >= self._next_scene:
+            self._next_scene = self.t_s + SCENE_INTERVAL_S
+            self.log.record("/scene/transforms", self.t_ns,
+                            self.scene.transforms(self.t_s, record), schema=TRANSFORMS)
+            self.log.record("/scene/vehicle", self.t_ns, self.scene.update(self.t_s, record),
+                            schema=SCENE)
+
+    def _on_fc(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "ATTITUDE":
+            xi, beta, chi = conventions.model_from_euler(msg.roll, msg.pitch, msg.yaw)
+            self.log.record("/estimate", self.t_ns, {
+                "t_s": msg.time_boot_ms * 1e-3, "xi_deg": math.degrees(xi),
+                "beta_deg": math.degrees(beta), "chi_deg": math.degrees(chi)})
+            self.counters.estimate_samples += 1
+        elif kind == "ATTITUDE_TARGET":
+            roll, pitch, yaw = conventions.euler_from_quaternion(msg.q)
+            active = [math.degrees(a) for a in conventions.model_from_euler(roll, pitch, yaw)]
+            self.log.record("/controller", self.t_ns, {
+                "t_s": msg.time_boot_ms * 1e-3, "xi_ref_deg": active[0],
+                "beta_ref_deg": active[1], "chi_ref_deg": active[2]})
+            self._confirm("fc", "attitude", active)
+        elif kind == "NAMED_VALUE_FLOAT":
+            self.log.record("/controller", self.t_ns, {
+                "t_s": msg.time_boot_ms * 1e-3, mavlink_text(msg.name): float(msg.value)})
+        elif kind == "PARAM_VALUE":
+            self._confirm("fc", mavlink_text(msg.param_id), float(msg.param_value))
+        elif kind == "STATUSTEXT":
+            self._statustext("fc", msg)
+
+    def _statustext(self, source: str, msg) -> None:
+        text = mavlink_text(msg.text)
+        self.counters.statustexts.append(f"{source} t={self.t_s:.2f}: {text}")
+        self.log.record("/events", self.t_ns, {"t_s": self.t_s, "source": source,
+                                               "statustext": text})
+
+    # --- sending --------------------------------------------------------------------------
+    def apply(self, changes: dict, t_action_s: float) -> None:
+        """Sends the commands for one scenario action (none: the current reference)."""
+        self.log.record("/events", self.t_ns, {"t_s": self.t_s, "action_t_s": t_action_s,
+                                               "changes": changes})
+        if not changes or any(k in changes for k in REFERENCE_KEYS):
+            for i, key in enumerate(REFERENCE_KEYS):
+                self.reference_deg[i] = changes.get(key, self.reference_deg[i])
+            self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
+        if "wind_speed_m_per_s" in changes:
+            self.wind_speed = changes["wind_speed_m_per_s"]
+            self._queue(Pending("param", "sitl", "SIM_WIND_SPD", self.wind_speed))
+        if "wind_direction_deg" in changes:
+            self.wind_direction = changes["wind_direction_deg"]
+            self._queue(Pending("param", "sitl", "SIM_WIND_DIR",
+                                wind_from_direction_deg(self.wind_direction)))
+        for key, value in changes.items():
+            if key in PARAM_NAME:
+                self._queue(Pending("param", "fc", PARAM_NAME[key], value))
+
+    def _queue(self, command: Pending) -> None:
+        self.pending = [p for p in self.pending
+                        if (p.target, p.name) != (command.target, command.name)]
+        self.pending.append(command)
+        self._send(command)
+
+    def _send(self, command: Pending) -> None:
+        link = self.gcs if command.target == "fc" else self.truth_link
+        address = self.fc_address if command.target == "fc" else self.sitl_address
+        if address is None:
+            return  # not heard from yet: _resend_due tries again
+        if command.kind == "attitude":
+            xi, beta, chi = (math.radians(v) for v in command.value)
+            q = conventions.quaternion_from_euler(*conventions.euler_from_model(xi, beta, chi))
+            msg = link.mav.set_attitude_target_encode(int(self.t_s * 1000) & 0xFFFFFFFF, 1, 1,
+                                                      IGNORE_RATES_AND_THRUST,
+                                                      [float(c) for c in q], 0.0, 0.0, 0.0, 0.0)
+        else:
+            msg = link.mav.param_set_encode(1, 1, command.name.encode(), float(command.value),
+                                            mavlink.MAV_PARAM_TYPE_REAL32)
+        link.send(msg, address)
+        self._log_frame("gcs" if command.target == "fc" else "truth", "tx", msg)
+        if command.sends:
+            self.counters.resends += 1
+        command.sends += 1
+        command.sent_wall = time.monotonic()
+
+    def _resend_due(self) -> None:
+        now = time.monotonic()
+        for command in self.pending:
+            if now - command.sent_wall >= RESEND_S:
+                self._send(command)
+
+    def _confirm(self, target: str, name: str, echoed) -> None:
+        for command in list(self.pending):
+            if (command.target, command.name) != (target, name):
+                continue
+            expected = np.radians(command.value) if command.kind == "attitude" else command.value
+            got = np.radians(echoed) if command.kind == "attitude" else echoed
+            if np.all(np.abs(np.asarray(expected) - np.asarray(got))
+                      <= ECHO_TOLERANCE[command.kind] * np.maximum(1.0, np.abs(expected))):
+                self.pending.remove(command)
+
+    def request_rates(self, rates_hz: dict[int, float]) -> None:
+        """SET_MESSAGE_INTERVAL on the flight controller (e.g. the estimate at 100 Hz)."""
+        if self.fc_address is None:
+            return
+        for msg_id, hz in rates_hz.items():
+            msg = self.gcs.mav.command_long_encode(1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                                   msg_id, 1e6 / hz, 0, 0, 0, 0, 0)
+            self.gcs.send(msg, self.fc_address)
+            self._log_frame("gcs", "tx", msg)
+
+    def heartbeat(self) -> None:
+        """The station's own 1 Hz heartbeat (the flight controller's link-loss detection)."""
+        for link, address in ((self.gcs, self.fc_address), (self.truth_link, self.sitl_address)):
+            if address is not None:
+                msg = link.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
+                                                0, 0, mavlink.MAV_STATE_ACTIVE)
+                link.send(msg, address)
+                self._log_frame("gcs" if link is self.gcs else "truth", "tx", msg)

@@ -1,0 +1,84 @@
+"""`autogyro log info|recover FILE` and `autogyro plot LOG`: a run's MCAP log after the fact."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .flight_log import LogError, log_info, recover
+from .log_series import series_from_log
+
+
+def add_log_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="log_command", metavar="ACTION")
+    sub.required = True
+    info = sub.add_parser("info", help="channels, message counts, duration and metadata",
+                          description="Summarises a finished log: every channel with its "
+                                      "encoding, schema and message count, the simulated time "
+                                      "span and the metadata records.")
+    info.add_argument("file", help="a .mcap log")
+    info.set_defaults(log_run=_info)
+    rec = sub.add_parser("recover", help="salvage a log cut short (e.g. NAME.mcap.part)",
+                         description="Copies every complete record of an unfinished or damaged "
+                                     "log into a valid file (default NAME.recovered.mcap "
+                                     "beside it) and says how much it kept.")
+    rec.add_argument("file", help="the damaged log, usually NAME.mcap.part")
+    rec.add_argument("--out", metavar="FILE", help="where to write the recovered log")
+    rec.set_defaults(log_run=_recover)
+
+
+def log_main(args: argparse.Namespace) -> int:
+    try:
+        return args.log_run(args)
+    except LogError as err:
+        print(f"autogyro log: error: {err}", file=sys.stderr)
+        return 2
+
+
+def _info(args) -> int:
+    info = log_info(args.file)
+    print(f"{args.file}: {info.messages} messages, t = {info.start_ns * 1e-9:.3f} .. "
+          f"{info.end_ns * 1e-9:.3f} s simulated ({info.duration_s:.3f} s)")
+    width = max(len(t) for t in info.channels) if info.channels else 10
+    for topic, ch in sorted(info.channels.items()):
+        schema = f"  [{ch['schema']}]" if ch["schema"] else ""
+        print(f"  {topic:<{width}}  {ch['count']:>9}  {ch['encoding']}{schema}")
+    for name, data in info.metadata.items():
+        shown = {k: (v if len(v) < 60 else v[:57] + "...") for k, v in data.items() if k != "text"}
+        print(f"  metadata {name}: {shown}")
+    return 0
+
+
+def _recover(args) -> int:
+    if not Path(args.file).exists():
+        raise LogError(f"{args.file}: no such file")
+    result = recover(args.file, args.out)
+    ending = "the file ended cleanly" if result.clean_end else "a cut-off tail was dropped"
+    print(f"recovered {result.messages} messages up to t = {result.last_ns * 1e-9:.3f} s "
+          f"simulated ({ending}) into {result.path}")
+    return 0 if result.messages else 1
+
+
+def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("log", help="a run's .mcap log")
+    parser.add_argument("--out", metavar="DIR", help="where to draw (default: beside the log)")
+
+
+def plot_main(args: argparse.Namespace) -> int:
+    from .run_cli import draw_figures
+
+    try:
+        log_info(args.log)  # a clear message for a missing or unfinished file
+        series, _ = series_from_log(args.log)
+    except LogError as err:
+        print(f"autogyro plot: error: {err}", file=sys.stderr)
+        return 2
+    if series["t_s"].size < 2:
+        print(f"autogyro plot: error: {args.log} has no /truth samples to draw", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path(args.log).parent
+    out.mkdir(parents=True, exist_ok=True)
+    draw_figures(series, out, f"{Path(args.log).stem}: from the log")
+    print(f"drew attitude_control.png and rotor_states.png in {out}/")
+    return 0

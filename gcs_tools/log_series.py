@@ -1,0 +1,49 @@
+"""Time series from a run's log: the /truth records as the offline runner's SIGNALS, and the
+estimator's error against the truth (the estimate interpolated onto nothing: the truth is
+interpolated onto the estimate's own times)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .flight_log import read_records
+from .offline import SIGNALS
+
+ANGLES = ("xi_deg", "beta_deg", "chi_deg")
+
+
+def _column(records: list[dict], key: str) -> np.ndarray:
+    return np.array([math.nan if r.get(key) is None else float(r[key]) for r in records])
+
+
+def truth_series(records: list[dict]) -> dict[str, np.ndarray]:
+    """SIGNALS-keyed arrays (NaN where a record lacks a value)."""
+    return {name: _column(records, name) for name in SIGNALS}
+
+
+def estimate_series(records: list[dict]) -> dict[str, np.ndarray]:
+    return {name: _column(records, name) for name in ("t_s", *ANGLES)}
+
+
+def estimator_error(truth: dict, estimate: dict, after_s: float = 0.0) -> dict:
+    """RMS and max |estimate - truth| per angle (deg) over estimate samples after after_s."""
+    keep = estimate["t_s"] >= after_s
+    t = estimate["t_s"][keep]
+    out = {"samples": int(t.size)}
+    for name in ANGLES:
+        if t.size == 0:
+            out[name] = {"rms": math.nan, "max_abs": math.nan}
+            continue
+        error = estimate[name][keep] - np.interp(t, truth["t_s"], truth[name])
+        out[name] = {"rms": float(np.sqrt(np.mean(error ** 2))),
+                     "max_abs": float(np.max(np.abs(error)))}
+    return out
+
+
+def series_from_log(path: str | Path) -> tuple[dict, dict]:
+    """(truth series, estimate series) of a finished log."""
+    records = read_records(path, {"/truth", "/estimate"})
+    return truth_series(records["/truth"]), estimate_series(records["/estimate"])

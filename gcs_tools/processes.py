@@ -1,0 +1,111 @@
+"""Starting and stopping the SITL and flight-controller processes of one chain run.
+
+Each process is `python -m sitl` / `python -m flight_controller` with every port given
+explicitly (chosen free by the runner), started in its own process group and told to die with
+the runner (PR_SET_PDEATHSIG), so a killed runner leaves no orphan holding ports.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+PR_SET_PDEATHSIG = 1
+
+
+class ProcessError(RuntimeError):
+    """A process failed to start or died; the message carries its last words."""
+
+
+def _die_with_parent() -> None:
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except OSError:  # not Linux: the runner's own cleanup still stops the children
+        pass
+
+
+@dataclass
+class Child:
+    """One running process and the tail of what it said on stderr."""
+
+    name: str
+    popen: subprocess.Popen
+    lines: list = field(default_factory=list)
+
+    def _pump(self) -> None:
+        for line in self.popen.stderr:
+            self.lines.append(line.rstrip("\n"))
+            del self.lines[:-200]
+
+    def tail(self, n: int = 8) -> str:
+        return "\n".join(self.lines[-n:])
+
+    @property
+    def returncode(self) -> int | None:
+        return self.popen.poll()
+
+    def stop(self, timeout: float = 10.0) -> int:
+        """SIGTERM (a clean shutdown), then SIGKILL if it does not go."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGTERM)
+            try:
+                self.popen.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait(5.0)
+        return self.popen.returncode
+
+
+def start(name: str, module_args: list[str], ready_prefix: str, timeout_s: float,
+          log_path: Path | None = None) -> Child:
+    """Starts `python -m ...`, waits for its ready line, then keeps reading its stderr."""
+    popen = subprocess.Popen([sys.executable, "-m", *module_args], stdin=subprocess.DEVNULL,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=_die_with_parent)
+    child = Child(name, popen)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        line = popen.stderr.readline()
+        if line:
+            child.lines.append(line.rstrip("\n"))
+        if line.startswith(ready_prefix):
+            threading.Thread(target=child._pump, daemon=True).start()
+            return child
+        if not line and popen.poll() is not None:
+            raise ProcessError(f"{name} exited with code {popen.returncode} before it was "
+                               f"ready:\n{child.tail()}")
+    child.stop()
+    raise ProcessError(f"{name} was not ready after {timeout_s:.0f} s:\n{child.tail()}")
+
+
+def start_sitl(scenario_path: Path, seed: int, speed: str, hil_port: int, truth_port: int,
+               trim_file: Path, duration_s: float, stats_file: Path) -> Child:
+    return start("autogyro-sitl",
+                 ["sitl", "--scenario", str(scenario_path), "--seed", str(seed),
+                  "--speed", speed, "--hil-port", str(hil_port), "--truth-port",
+                  str(truth_port), "--trim-file", str(trim_file), "--duration",
+                  repr(float(duration_s)), "--stats", str(stats_file)],
+                 "autogyro-sitl: ready", timeout_s=180.0)
+
+
+def read_trim(trim_file: Path) -> dict:
+    return json.loads(trim_file.read_text())
+
+
+def start_fc(hil_port: int, gcs_port: int, beta_ref_deg: float, rate_hz: float,
+             brakes_nm: list[float], param_file: Path, stats_file: Path) -> Child:
+    """The runner stops it (SIGTERM) when the SITL has finished; --idle-exit is the backstop."""
+    return start("autogyro-fc",
+                 ["flight_controller", "--sitl-port", str(hil_port), "--gcs-port", str(gcs_port),
+                  "--beta", repr(beta_ref_deg), "--rate", repr(rate_hz),
+                  f"--initial-brakes={brakes_nm[0]!r},{brakes_nm[2]!r}", "--param-file",
+                  str(param_file),
+                  "--idle-exit", "30", "--stats", str(stats_file)],
+                 "autogyro-fc: ready", timeout_s=120.0)
