@@ -43,6 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop after S wall seconds without sensors, once they have started")
     p.add_argument("--param-file", metavar="FILE",
                    help="parameters: loaded at start if it exists, saved on PREFLIGHT_STORAGE")
+    p.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S",
+                   help="a ground station silent for S wall seconds after its last HEARTBEAT "
+                        "is lost: the last reference is held and a STATUSTEXT says so (5)")
     p.add_argument("--stats", metavar="FILE", help="write loop statistics as JSON on exit")
     return p
 
@@ -65,13 +68,19 @@ def main(argv=None) -> int:
         raise SystemExit(f"autogyro-fc: error: --rate {args.rate}: must be in [1, 250] Hz")
     if not 0 <= args.instance <= 100:
         raise SystemExit(f"autogyro-fc: error: --instance {args.instance}: must be in [0, 100]")
+    if not 0.5 <= args.gcs_timeout <= 3600.0:
+        raise SystemExit(f"autogyro-fc: error: --gcs-timeout {args.gcs_timeout}: must be in "
+                         f"[0.5, 3600] s")
+    for port in args.gcs_port or ():
+        if not 1 <= port <= 65535:
+            raise SystemExit(f"autogyro-fc: error: --gcs-port {port}: must be in [1, 65535]")
     options = FcOptions(sitl_port=instance_port(HIL_PORT, args.instance, args.sitl_port),
                         gcs_ports=tuple(args.gcs_port) if args.gcs_port else
                         tuple(instance_port(p, args.instance) for p in GCS_PORTS),
                         control_rate_hz=args.rate, beta_ref_deg=args.beta,
                         armed=not args.disarmed, initial_brakes_nm=_brakes(args.initial_brakes),
                         duration_s=args.duration, idle_exit_s=args.idle_exit,
-                        param_file=args.param_file)
+                        param_file=args.param_file, gcs_timeout_s=args.gcs_timeout)
     try:
         fc = FlightController(options)
     except PortInUseError as err:

@@ -28,21 +28,23 @@ import time
 import numpy as np
 
 from sitl import conventions
+from sitl.hil import RAD_S_TO_RPM, ROTOR_RPM_NAMES
 from sitl.link import MavlinkEndpoint, mavlink, mavlink_text, saturate_int16
 
-from .parameters import ParameterTable
+from .parameters import REFERENCE_LIMITS_DEG, ParameterTable
 
 PX4_OFFBOARD = 6 << 16
 IGNORE_ATTITUDE = 128
 FTP_NAK, FTP_ERROR_UNKNOWN_COMMAND = 129, 7
 IGNORE_RATES = 7  # type_mask bits 0-2: the body rates are not part of the target
-LIMITS_DEG = {"beta": (0.0, 15.0), "xi": (-10.0, 10.0), "chi": (-30.0, 30.0)}
 DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0, mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 50.0, mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 10.0,
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 5.0,
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 5.0, mavlink.MAVLINK_MSG_ID_VFR_HUD: 5.0,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.0, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: 0.0,
+    mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 5.0,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0, mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
 }
 
 
@@ -57,6 +59,10 @@ class GroundStationFace:
         self.boot_ms = 0
         self.params = ParameterTable(fc)
         self.param_file = options.param_file
+        self.gcs_timeout_s = options.gcs_timeout_s
+        self.reference_limits_deg = dict(REFERENCE_LIMITS_DEG)
+        self.last_station_heartbeat: float | None = None  # wall clock
+        self.station_lost = False
 
     def _send(self, msg) -> None:
         buf = msg.pack(self.link.mav)
@@ -73,9 +79,40 @@ class GroundStationFace:
         for msg_id, rate in self.rates.items():
             if rate > 0.0 and now >= self._next.get(msg_id, 0.0):
                 self._next[msg_id] = now + 1.0 / rate
-                msg = self._build(msg_id)
-                if msg is not None:
+                for msg in self._messages(msg_id):
                     self._send(msg)
+        self._watch_stations(now)
+
+    def _messages(self, msg_id: int) -> list:
+        """What msg_id stands for now: usually one message, several NAMED_VALUE_FLOATs."""
+        if msg_id == mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
+            return self._named_values()
+        msg = self._build(msg_id)
+        return [] if msg is None else [msg]
+
+    def _named_values(self) -> list:
+        fc, mav = self.fc, self.link.mav
+        values = {f"U{i + 1}": float(u) for i, u in enumerate(fc.u)}
+        if fc.rotor_rpm is not None:
+            values.update(zip(ROTOR_RPM_NAMES, fc.rotor_rpm))
+            omega = [abs(r) / RAD_S_TO_RPM for r in fc.rotor_rpm]
+            values["P_REGEN"] = float(sum(abs(u) * w for u, w in zip(fc.u, omega)))
+        if fc.tether_tension_n is not None:
+            values["TETHER_T"] = fc.tether_tension_n
+        return [mav.named_value_float_encode(self.boot_ms, name.encode(), value)
+                for name, value in values.items()]
+
+    def _watch_stations(self, now: float) -> None:
+        if self.last_station_heartbeat is None:
+            return
+        silent = now - self.last_station_heartbeat > self.gcs_timeout_s
+        if silent and not self.station_lost:
+            self.station_lost = True
+            self.statustext(f"FC: ground station lost, holding beta_r "
+                            f"{math.degrees(self.fc.reference_rad[1]):.2f} deg")
+        elif not silent and self.station_lost:
+            self.station_lost = False
+            self.statustext("FC: ground station regained")
 
     def _build(self, msg_id: int):
         """The message msg_id as it stands now, or None if there is nothing to say yet."""
@@ -106,6 +143,11 @@ class GroundStationFace:
                     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT)
             return mav.autopilot_version_encode(caps, 1, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
                                                 0)
+        if msg_id == mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            return mav.extended_sys_state_encode(mavlink.MAV_VTOL_STATE_UNDEFINED,
+                                                 mavlink.MAV_LANDED_STATE_IN_AIR)
+        if msg_id == mavlink.MAVLINK_MSG_ID_GPS_RAW_INT:
+            return self._gps_raw()
         if not fc.ekf.initialised:
             return None
         roll, pitch, yaw = fc.ekf.euler
@@ -127,10 +169,20 @@ class GroundStationFace:
                                       -d + self.home[2], -vd)
         return None
 
+    def _gps_raw(self):
+        gps = self.fc.gps_report
+        if gps is None:
+            return None
+        return self.link.mav.gps_raw_int_encode(gps.time_usec, gps.fix_type, gps.lat, gps.lon,
+                                                gps.alt, gps.eph, gps.epv, gps.vel, gps.cog,
+                                                gps.satellites_visible)
+
     def handle(self, msg, address) -> None:
         kind = msg.get_type()
         mav = self.link.mav
-        if kind == "SET_ATTITUDE_TARGET":
+        if kind == "HEARTBEAT" and msg.type == mavlink.MAV_TYPE_GCS:
+            self.last_station_heartbeat = time.monotonic()
+        elif kind == "SET_ATTITUDE_TARGET":
             self._set_attitude_target(msg, address)
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
             self._command(msg, address)
@@ -189,7 +241,7 @@ class GroundStationFace:
         xi, beta, chi = conventions.model_from_euler(*conventions.euler_from_quaternion(q))
         values = {"xi": math.degrees(xi), "beta": math.degrees(beta), "chi": math.degrees(chi)}
         for name, value in values.items():
-            low, high = LIMITS_DEG[name]
+            low, high = self.reference_limits_deg[name]
             if not low <= value <= high:
                 self.statustext(f"FC: {name}_r {value:.1f} deg outside [{low:g}, {high:g}]")
                 return
@@ -200,11 +252,10 @@ class GroundStationFace:
             return
         result = mavlink.MAV_RESULT_UNSUPPORTED
         if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
-            reply = self._build(int(msg.param1)) if int(msg.param1) in self.rates else None
-            result = mavlink.MAV_RESULT_ACCEPTED if reply is not None else \
-                mavlink.MAV_RESULT_DENIED
+            replies = self._messages(int(msg.param1)) if int(msg.param1) in self.rates else []
+            result = mavlink.MAV_RESULT_ACCEPTED if replies else mavlink.MAV_RESULT_DENIED
             self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
-            if reply is not None:
+            for reply in replies:
                 self.link.send(reply, address)
             return
         if msg.command == mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:

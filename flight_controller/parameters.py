@@ -1,8 +1,10 @@
 """The flight controller's parameters as ground stations see them (the parameter protocol).
 
-Every gain and limit of the attitude controller is a named REAL32 parameter; a PARAM_SET is
-checked against the field's range (and the controller's own consistency check) and refused by
-answering with the unchanged value. The table can be saved to and loaded from a JSON file.
+Every gain and torque limit of the attitude controller, the control rate, the limits on the
+reference a station may set, and the ground-station timeout are named REAL32 parameters. A
+PARAM_SET is checked against the parameter's range (and, for gains, the controller's own
+consistency check) and refused by answering with the unchanged value. The table can be saved
+to and loaded from a JSON file (MAV_CMD_PREFLIGHT_STORAGE).
 """
 
 from __future__ import annotations
@@ -21,34 +23,63 @@ GAIN_PARAMS = {  # MAVLink name (<= 16 characters) -> AttitudeGains field
     "KP_CHI": "kp_chi", "KI_CHI": "ki_chi", "U_MIN_NM": "u_min_nm", "U_MAX_NM": "u_max_nm",
 }
 _META = {f.name: f.metadata for f in fields(AttitudeGains)}
-LIMITS = {name: (_META[field_name]["min"], _META[field_name]["max"])
-          for name, field_name in GAIN_PARAMS.items()}
+REFERENCE_LIMITS_DEG = {"beta": (0.0, 15.0), "xi": (-10.0, 10.0), "chi": (-30.0, 30.0)}
+#: name -> (range, what it is). REF_*: the references SET_ATTITUDE_TARGET may ask for, deg.
+OTHER_PARAMS = {
+    "CTRL_RATE_HZ": ((1.0, 250.0), "control loop rate, Hz"),
+    "GCS_TIMEOUT_S": ((0.5, 3600.0), "ground station silent this long = lost, s"),
+    **{f"REF_{axis.upper()}_{end}": ((-90.0, 90.0), f"{end.lower()} {axis}_r accepted, deg")
+       for axis in REFERENCE_LIMITS_DEG for end in ("MIN", "MAX")},
+}
+LIMITS = {**{name: (_META[f]["min"], _META[f]["max"]) for name, f in GAIN_PARAMS.items()},
+          **{name: bounds for name, (bounds, _) in OTHER_PARAMS.items()}}
 
 
 class ParameterTable:
-    """Reads and writes the controller's gains by MAVLink name; holds no other state."""
+    """Reads and writes the flight controller's settings by MAVLink name; holds no state."""
 
     def __init__(self, fc):
         self.fc = fc
 
     @property
     def names(self) -> list[str]:
-        return list(GAIN_PARAMS)
+        return [*GAIN_PARAMS, *OTHER_PARAMS]
 
     def get(self, name: str) -> float:
-        return float(getattr(self.fc.gains, GAIN_PARAMS[name]))
+        fc = self.fc
+        if name in GAIN_PARAMS:
+            return float(getattr(fc.gains, GAIN_PARAMS[name]))
+        if name == "CTRL_RATE_HZ":
+            return float(fc.control_rate_hz)
+        if name == "GCS_TIMEOUT_S":
+            return float(fc.face.gcs_timeout_s)
+        axis, end = name[4:].lower().split("_")
+        return float(fc.face.reference_limits_deg[axis][0 if end == "min" else 1])
 
     def set(self, name: str, value: float) -> bool:
         """Applies value if it is allowed; returns whether it was."""
-        if name not in GAIN_PARAMS or not math.isfinite(value):
+        if name not in LIMITS or not math.isfinite(value):
             return False
         low, high = LIMITS[name]
         if not low <= value <= high:
             return False
-        try:
-            self.fc.gains = replace(self.fc.gains, **{GAIN_PARAMS[name]: float(value)})
-        except ParameterError:  # e.g. u_min above u_max
-            return False
+        fc = self.fc
+        if name in GAIN_PARAMS:
+            try:
+                fc.gains = replace(fc.gains, **{GAIN_PARAMS[name]: float(value)})
+            except ParameterError:  # e.g. u_min above u_max
+                return False
+        elif name == "CTRL_RATE_HZ":
+            fc.control_rate_hz = float(value)
+        elif name == "GCS_TIMEOUT_S":
+            fc.face.gcs_timeout_s = float(value)
+        else:
+            axis, end = name[4:].lower().split("_")
+            low_now, high_now = fc.face.reference_limits_deg[axis]
+            bounds = (value, high_now) if end == "min" else (low_now, value)
+            if not bounds[0] < bounds[1]:
+                return False
+            fc.face.reference_limits_deg[axis] = bounds
         return True
 
     def save(self, path: str | Path) -> None:

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sitl import conventions
-from sitl.hil import encode_controls
-from sitl.link import LOOPBACK, MavlinkEndpoint, mavlink
+from sitl.hil import ROTOR_RPM_NAMES, encode_controls
+from sitl.link import LOOPBACK, MavlinkEndpoint, mavlink, mavlink_text
 
 from .attitude import AttitudeGains, Integrators, control, initial_integrators
 from .estimator import EstimatorParams, NavigationEkf
@@ -43,6 +43,7 @@ class FcOptions:
     duration_s: float | None = None  # stop after this much simulated time (None: until told)
     idle_exit_s: float | None = None  # stop after this long without sensors, once started
     param_file: str | None = None  # where MAV_CMD_PREFLIGHT_STORAGE saves the parameters
+    gcs_timeout_s: float = 5.0  # ground station silent this long (wall) = link lost
 
 
 
@@ -55,6 +56,10 @@ class FlightController:
         self.face = GroundStationFace(self, options)
         self.reference_rad = [0.0, math.radians(options.beta_ref_deg), 0.0]
         self.armed = options.armed
+        self.control_rate_hz = options.control_rate_hz  # CTRL_RATE_HZ may change it
+        self.gps_report = None  # the last HIL_GPS, for GPS_RAW_INT
+        self.rotor_rpm: list[float] | None = None  # the generators' tachometers, rpm
+        self.tether_tension_n: float | None = None  # the load cell at C
         self._stop = False
         self.reset()
 
@@ -94,12 +99,22 @@ class FlightController:
                     last_sensor_wall = time.monotonic()
                     self.on_sensor(msg)
                 elif kind == "HIL_GPS":
-                    self.last_gps = msg
+                    self.last_gps = self.gps_report = msg
+                elif kind == "NAMED_VALUE_FLOAT":
+                    self._instrument(mavlink_text(msg.name), float(msg.value))
                 elif kind == "STATUSTEXT":
                     self.face.forward_statustext(msg)
             self.face.service(self.sim_time_s)
             if self._done(last_sensor_wall):
                 break
+
+    def _instrument(self, name: str, value: float) -> None:
+        if name == "TETHER_T":
+            self.tether_tension_n = value
+        elif name in ROTOR_RPM_NAMES:
+            rpm = self.rotor_rpm or [0.0] * 4
+            rpm[ROTOR_RPM_NAMES.index(name)] = value
+            self.rotor_rpm = rpm
 
     def _done(self, last_sensor_wall) -> bool:
         opts = self.options
@@ -126,7 +141,7 @@ class FlightController:
         self._estimate(msg, dt)
         if t >= self.next_control_usec and self.ekf.initialised:
             self._control()
-            period = int(round(1e6 / self.options.control_rate_hz))
+            period = int(round(1e6 / self.control_rate_hz))
             while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
                 self.next_control_usec += period
         brakes = self.u if self.armed else np.zeros(4)
@@ -165,7 +180,7 @@ class FlightController:
         self._last_control_wall = now
         attitude = np.array(conventions.model_from_euler(*self.ekf.euler))
         command = control(self.gains, self.integrators, attitude, self.reference_rad,
-                          1.0 / self.options.control_rate_hz)
+                          1.0 / self.control_rate_hz)
         self.integrators, self.u = command.integrators, command.u
 
     def close(self) -> None:

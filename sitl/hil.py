@@ -1,4 +1,11 @@
-"""The HIL link's payloads: actuator controls in (validated), truth quaternion out.
+"""The HIL link's payloads: actuator controls in (validated), sensors and truth quaternion out.
+
+Besides the PX4 set (HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION) the vehicle's two other
+instruments go to the flight controller at 10 Hz as NAMED_VALUE_FLOAT: the braking generators'
+tachometers (RPM_A, RPM_B, RPM_D, RPM_E, rpm, positive in each rotor's own spin sense) and
+the tether load cell at C (TETHER_T, N). ESC_STATUS would be the natural message, but pymavlink's common
+dialect (2.4.50) does not have it. Both instruments are ideal (no noise): they are telemetry
+for the ground station, not inputs of the estimator or the control law.
 
 Controls (INTERFACES.md): HIL_ACTUATOR_CONTROLS.controls[0..3] are the braking torques u_1..u_4
 divided by the torque limit (1 Nm), so in [-1, 0]; braking applies only while `mode` carries
@@ -76,6 +83,21 @@ def state_quaternion(mav, time_usec: int, truth: Truth, home):
         time_usec, [float(c) for c in q], p, qr, r, int(round(lat * 1e7)),
         int(round(lon * 1e7)), int(round(alt * 1000)), *(saturate_int16(c * 100) for c in v),
         airspeed, airspeed, *(saturate_int16(c) for c in acc))
+
+
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
+
+
+ROTOR_RPM_NAMES = ("RPM_A", "RPM_B", "RPM_D", "RPM_E")
+
+
+def instruments(mav, time_usec: int, truth: Truth) -> list:
+    """The tachometers and the tether load cell as NAMED_VALUE_FLOATs."""
+    boot_ms = int(time_usec // 1000) & 0xFFFFFFFF
+    values = dict(zip(ROTOR_RPM_NAMES, truth.rotor_speeds_rad_s * RAD_S_TO_RPM))
+    values["TETHER_T"] = truth.tether_tension_n
+    return [mav.named_value_float_encode(boot_ms, name.encode(), float(value))
+            for name, value in values.items()]
 
 
 def hil_sensor(mav, time_usec: int, frame, held):

@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .hil import decode_controls, hil_gps, hil_sensor, state_quaternion
+from .hil import decode_controls, hil_gps, hil_sensor, instruments, state_quaternion
 from .link import LOOPBACK, MavlinkEndpoint, mavlink
 from .model.model import DivergenceError, Model, StepResult
 from .model.packing import wind_vector
@@ -43,6 +43,7 @@ HIL_PORT = 4560
 TRUTH_PORT = 14560
 INSTANCE_PORT_STEP = 10
 TRUTH_QUATERNION_HZ = 50.0
+INSTRUMENTS_HZ = 10.0  # the rotor tachometers and the tether load cell (hil.instruments)
 SPIN_S = 0.002  # lockstep answers usually come within this; polled without sleeping
 
 
@@ -130,6 +131,7 @@ class Sitl:
         self._reported_clamp = False
         self._next_hil_heartbeat = 0.0
         self._next_quaternion = 0.0
+        self._next_instruments = 0.0
         self._heard_controls = False
         self._lockstep_started = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
@@ -206,6 +208,9 @@ class Sitl:
         if t + 1e-9 >= self._next_quaternion:
             self._next_quaternion = t + 1.0 / TRUTH_QUATERNION_HZ
             packets.append(state_quaternion(mav, time_usec, self.truth, self._home()).pack(mav))
+        if t + 1e-9 >= self._next_instruments:
+            self._next_instruments = t + 1.0 / INSTRUMENTS_HZ
+            packets.extend(m.pack(mav) for m in instruments(mav, time_usec, self.truth))
         if t + 1e-9 >= self._next_hil_heartbeat:
             self._next_hil_heartbeat = t + 1.0
             packets.append(self._heartbeat().pack(mav))

@@ -5,19 +5,36 @@ from types import SimpleNamespace
 import pytest
 
 from flight_controller.attitude import AttitudeGains
-from flight_controller.parameters import ParameterTable
+from flight_controller.parameters import REFERENCE_LIMITS_DEG, ParameterTable
+
+
+def _fc():
+    face = SimpleNamespace(gcs_timeout_s=5.0, reference_limits_deg=dict(REFERENCE_LIMITS_DEG))
+    return SimpleNamespace(gains=AttitudeGains(), control_rate_hz=100.0, face=face)
 
 
 @pytest.fixture()
 def table():
-    return ParameterTable(SimpleNamespace(gains=AttitudeGains()))
+    return ParameterTable(_fc())
 
 
-def test_every_gain_is_a_parameter(table):
+def test_every_gain_limit_and_rate_is_a_parameter(table):
     assert table.names == ["KP_BETA", "KI_BETA", "KP_XI", "KI_XI", "KP_CHI", "KI_CHI",
-                           "U_MIN_NM", "U_MAX_NM"]
+                           "U_MIN_NM", "U_MAX_NM", "CTRL_RATE_HZ", "GCS_TIMEOUT_S",
+                           "REF_BETA_MIN", "REF_BETA_MAX", "REF_XI_MIN", "REF_XI_MAX",
+                           "REF_CHI_MIN", "REF_CHI_MAX"]
     assert table.get("KP_BETA") == 100.0 and table.get("U_MIN_NM") == -1.0
+    assert table.get("CTRL_RATE_HZ") == 100.0 and table.get("REF_BETA_MAX") == 15.0
     assert all(len(name) <= 16 for name in table.names)
+
+
+def test_rates_and_reference_limits_are_checked(table):
+    assert table.set("CTRL_RATE_HZ", 50.0) and table.fc.control_rate_hz == 50.0
+    assert not table.set("CTRL_RATE_HZ", 0.0) and not table.set("CTRL_RATE_HZ", 1000.0)
+    assert table.set("REF_BETA_MAX", 9.0) and table.fc.face.reference_limits_deg["beta"] == \
+        (0.0, 9.0)
+    assert not table.set("REF_BETA_MIN", 9.5)  # would not be below the maximum
+    assert table.set("GCS_TIMEOUT_S", 2.0) and table.fc.face.gcs_timeout_s == 2.0
 
 
 def test_out_of_range_nan_unknown_and_inconsistent_are_refused(table):
@@ -33,5 +50,5 @@ def test_save_and_load_round_trip(table, tmp_path):
     table.set("KP_XI", 80.0)
     path = tmp_path / "params.json"
     table.save(path)
-    fresh = ParameterTable(SimpleNamespace(gains=AttitudeGains()))
+    fresh = ParameterTable(_fc())
     assert fresh.load(path) == [] and fresh.get("KP_XI") == 80.0
