@@ -79,7 +79,10 @@ def _write_gains(scenario: Scenario, path: Path) -> None:
 
 
 def run_chain(scenario: Scenario, scenario_path: Path, out: Path, speed: str = "max",
-              progress: Callable[[float, float], None] | None = None) -> ChainResult:
+              progress: Callable[[float, float], None] | None = None,
+              station_ports: tuple[int, ...] = ()) -> ChainResult:
+    """station_ports: more UDP ports the flight controller sends telemetry to (a person's
+    MAVProxy or QGroundControl, e.g. 14550)."""
     hil_port, gcs_port, truth_port = free_udp_ports(3)
     ports = {"hil": hil_port, "gcs": gcs_port, "truth": truth_port}
     gcs = MavlinkEndpoint(bind_port=gcs_port, system_id=GCS_SYSTEM_ID,
@@ -103,7 +106,7 @@ def run_chain(scenario: Scenario, scenario_path: Path, out: Path, speed: str = "
         children.append(sitl)
         trim = processes.read_trim(out / "trim.json")
         _write_gains(scenario, out / "fc_parameters.json")
-        fc = processes.start_fc(hil_port, gcs_port, scenario.beta_ref_deg, scenario.rate_hz,
+        fc = processes.start_fc(hil_port, [gcs_port, *station_ports], scenario.beta_ref_deg, scenario.rate_hz,
                                 trim["brakes_nm"], out / "fc_parameters.json",
                                 out / "fc_stats.json")
         children.append(fc)

@@ -18,6 +18,7 @@ from sitl.model.model import DivergenceError, Model
 from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, R_MU, R_OMEGA,
                                 R_THRUST, wind_vector)
 from sitl.model.trim import Trim, trim
+from sitl.model.turbulence import WindField
 
 from .scenario import GAIN_KEYS, Scenario
 
@@ -60,9 +61,6 @@ class _Environment:
                 self.reference_rad[("xi_ref_deg", "beta_ref_deg", "chi_ref_deg").index(key)] = \
                     math.radians(value)
 
-    @property
-    def wind(self) -> np.ndarray:
-        return wind_vector(self.wind_speed, self.wind_direction)
 
 
 def _row(t, x, u, out, env) -> list:
@@ -92,19 +90,23 @@ def run_offline(scenario: Scenario,
     record_every = max(1, int(round(scenario.record_interval_s * scenario.rate_hz)))
     progress_every = max(1, int(round(scenario.rate_hz)))
     x, state, u = start.x, initial_integrators(scenario.gains, start.brakes_nm), start.brakes_nm
-    out = model.evaluate(x, u, env.wind)[1]
+    out = model.evaluate(x, u, wind_vector(env.wind_speed, env.wind_direction))[1]
     rows = [_row(0.0, x, u, out, env)]
     pending = list(scenario.actions)
     divergence = None
+    env_p = params.environment
+    field = WindField(env_p.turbulence_sigma_m_per_s, env_p.turbulence_length_m, control_dt,
+                      np.random.default_rng([scenario.seed, 1]))
     for tick in range(n_ticks):
         t = tick * control_dt
         while pending and pending[0].t_s <= t + 1e-9:
             env.apply(pending.pop(0).changes)
+        wind = field.step(env.wind_speed, env.wind_direction)
         command = control(env.gains, state, x[layout.ATTITUDE], env.reference_rad,
                           control_dt)
         state, u = command.integrators, command.u
         try:
-            step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, u, env.wind)
+            step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, u, wind)
         except DivergenceError as err:
             divergence = err
             break

@@ -99,11 +99,12 @@ def read_trim(trim_file: Path) -> dict:
     return json.loads(trim_file.read_text())
 
 
-def start_fc(hil_port: int, gcs_port: int, beta_ref_deg: float, rate_hz: float,
+def start_fc(hil_port: int, gcs_ports: list[int], beta_ref_deg: float, rate_hz: float,
              brakes_nm: list[float], param_file: Path, stats_file: Path) -> Child:
     """The runner stops it (SIGTERM) when the SITL has finished; --idle-exit is the backstop."""
+    stations = [arg for port in gcs_ports for arg in ("--gcs-port", str(port))]
     return start("autogyro-fc",
-                 ["flight_controller", "--sitl-port", str(hil_port), "--gcs-port", str(gcs_port),
+                 ["flight_controller", "--sitl-port", str(hil_port), *stations,
                   "--beta", repr(beta_ref_deg), "--rate", repr(rate_hz),
                   f"--initial-brakes={brakes_nm[0]!r},{brakes_nm[2]!r}", "--param-file",
                   str(param_file),

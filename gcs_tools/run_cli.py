@@ -34,6 +34,16 @@ def _speed(text: str) -> str:
     return text
 
 
+def _port(text: str) -> int:
+    try:
+        port = int(text)
+    except ValueError:
+        port = 0
+    if not 1024 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"--station-port {text!r}: a UDP port in [1024, 65535]")
+    return port
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="scenario file (TOML), e.g. scenarios/paper_pitch_step.toml")
     parser.add_argument("--offline", action="store_true",
@@ -42,6 +52,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=_speed, default="max", metavar="max|N",
                         help="chain runs: max = lockstep as fast as it goes (default), N = N x "
                              "real time (1 = real time, for connecting MAVProxy or QGC)")
+    parser.add_argument("--station-port", type=_port, action="append", default=[],
+                        metavar="PORT",
+                        help="chain runs: the flight controller also sends its telemetry to "
+                             "this UDP port on 127.0.0.1, so a person can watch and command "
+                             "with QGroundControl (14550) or `mavproxy.py --master "
+                             "udpin:127.0.0.1:14550`; repeatable")
     parser.add_argument("--out", metavar="DIR",
                         help="output directory (default: runs/<scenario name>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -61,7 +77,8 @@ def main(args: argparse.Namespace) -> int:
     if args.offline:
         summary, series, title = _offline(scenario, out, progress)
     else:
-        summary, series, title = _chain(scenario, Path(args.scenario), out, args.speed, progress)
+        summary, series, title = _chain(scenario, Path(args.scenario), out, args.speed, progress,
+                                        tuple(args.station_port))
     progress.close()
     (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
     if series is not None and series["t_s"].size > 1:
@@ -91,8 +108,8 @@ def _offline(scenario: Scenario, out: Path, progress) -> tuple[dict, dict, str]:
     return summary, series, f"{scenario.name}: offline, controller on true attitude"
 
 
-def _chain(scenario: Scenario, path: Path, out: Path, speed: str, progress):
-    result = run_chain(scenario, path, out, speed, progress)
+def _chain(scenario: Scenario, path: Path, out: Path, speed: str, progress, station_ports):
+    result = run_chain(scenario, path, out, speed, progress, station_ports)
     series, estimate = series_from_log(result.log_path)
     if series["t_s"].size < 2:
         summary = {"scenario": scenario.name, "checks": [], "diverged": None}

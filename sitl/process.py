@@ -31,6 +31,7 @@ from .hil import decode_controls, hil_gps, hil_sensor, instruments, state_quater
 from .link import LOOPBACK, MavlinkEndpoint, mavlink
 from .model.model import DivergenceError, Model, StepResult
 from .model.packing import wind_vector
+from .model.turbulence import WindField
 from .model.params import VehicleParams
 from .pacing import Pacer
 from .sensors.params import SensorParams
@@ -120,6 +121,8 @@ class Sitl:
         env = params.environment
         self.stream = TruthStream(self.truth_link, env.wind_speed_m_per_s, env.wind_direction_deg,
                                   home=self._home())
+        self.wind_field = WindField(env.turbulence_sigma_m_per_s, env.turbulence_length_m,
+                                    options.dt_s, np.random.default_rng([options.seed, 1]))
         self.wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
         self.x = np.asarray(x0, dtype=float)
         self.k = 0
@@ -168,6 +171,7 @@ class Sitl:
             if self.lockstep != was_lockstep or not pacer.started:
                 pacer.restart(t)
             pacer.wait_until(t + dt, dt)
+            self.wind = self.wind_field.step(*self.stream.wind)
             try:
                 step = self.model.advance(self.x, t, dt, 1, self.u, self.wind)
             except DivergenceError as err:
@@ -281,7 +285,7 @@ class Sitl:
         if not ready:
             ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - SPIN_S))
         if self.truth_link.sock in ready:
-            self._apply_sim_params(self.stream.handle(self.truth_link.receive()))
+            self.stream.handle(self.truth_link.receive())  # SIM_*: the wind field reads them
         if self.hil.sock not in ready:
             return None
         answer = None
@@ -308,11 +312,6 @@ class Sitl:
                 self._reported_clamp = True
                 self._statustext("SITL: actuator controls outside [-1, 0] clamped",
                                  mavlink.MAV_SEVERITY_WARNING)
-
-    def _apply_sim_params(self, changed: dict) -> None:
-        if changed:
-            speed, direction = self.stream.wind
-            self.wind = wind_vector(speed, direction)
 
     def _statustext(self, text: str, severity: int) -> None:
         msg = self.hil.mav.statustext_encode(severity, text.encode()[:50])

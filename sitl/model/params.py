@@ -94,6 +94,11 @@ class EnvironmentParams:
     wind_speed_m_per_s: float = parameter(10.0, "m/s", 0.0, 60.0, "paper", "uniform wind V_w")
     wind_direction_deg: float = parameter(0.0, "deg", -360.0, 360.0, "assumed",
                                        "direction the wind blows toward, from +X toward +Y")
+    turbulence_sigma_m_per_s: float = parameter(
+        0.0, "m/s", 0.0, 10.0, "assumed",
+        "Dryden turbulence intensity per axis (0 = steady wind); see sitl/model/turbulence.py")
+    turbulence_length_m: float = parameter(533.0, "m", 1.0, 5000.0, "assumed",
+                                        "Dryden scale length L (MIL-F-8785C, high altitude)")
 
 
 @dataclass(frozen=True)
