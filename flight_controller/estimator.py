@@ -56,6 +56,7 @@ class EstimatorParams:
     initial_velocity_sigma_m_s: float = 0.5
     initial_position_sigma_m: float = 3.0
     initial_bias_sigma_rad_s: float = 3e-3
+    settled_attitude_sigma_rad: float = math.radians(0.1)  # below this on all three: settled
     gravity_m_s2: float = 9.81
     earth_field_ned_gauss: tuple[float, float, float] = (0.245, -0.030, 0.394)
 
@@ -225,6 +226,16 @@ class NavigationEkf:
     @property
     def accel_bias(self) -> np.ndarray:
         return self.kf.x[ACCEL_BIAS].copy()
+
+    @property
+    def attitude_sigma_rad(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.kf.P)[:3])
+
+    @property
+    def settled(self) -> bool:
+        """The attitude is known well enough to control on (every 1-sigma below the setting)."""
+        return self.initialised and bool(np.all(self.attitude_sigma_rad
+                                                < self.params.settled_attitude_sigma_rad))
 
     @property
     def covariance(self) -> np.ndarray:

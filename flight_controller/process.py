@@ -1,7 +1,10 @@
 """The flight-controller process: HIL sensors in, navigation EKF, the paper's PI braking loops,
 HIL_ACTUATOR_CONTROLS out, and a MAVLink face for ground stations.
 
-The flight controller's clock is the last HIL_SENSOR time_usec (the SITL owns time). Every
+The flight controller's clock is the last HIL_SENSOR time_usec (the SITL owns time). Control
+starts once the EKF has settled (attitude 1-sigma below 0.1 deg on every axis, or after
+SETTLE_LIMIT_S at the latest); until then the brakes hold their initial (trim) values, so the
+filter's start-up transient never reaches the vehicle. Every
 HIL_SENSOR is answered with the controls for its time_usec; a resent (duplicate) one gets the
 same answer again without touching the filter or the integrators; time going backwards means
 the SITL restarted, so the filter and the integrators are reset. The controller runs at its own
@@ -28,6 +31,7 @@ HIL_PORT = 4560
 DEFAULT_HOME = (28.6024, -81.2001, 30.0)
 SPIN_S = 0.002  # poll before sleeping while waiting for sensors (see MavlinkEndpoint.receive)
 MAG_BITS, PRESSURE_ALT_BIT = 0x1C0, 1 << 11
+SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
 
 
 @dataclass(frozen=True)
@@ -65,19 +69,24 @@ class FlightController:
 
     def reset(self) -> None:
         self.ekf = NavigationEkf(self.estimator_params)
-        brakes = self.options.initial_brakes_nm
-        if brakes is None:
-            self.integrators = Integrators()
-        else:
-            u1, u_lateral = brakes
-            self.integrators = initial_integrators(self.gains, (u1, 0.0, u_lateral, u_lateral))
-        self.u = np.zeros(4)
+        self.u = self._initial_brakes()
+        self.integrators = Integrators() if self.options.initial_brakes_nm is None else \
+            initial_integrators(self.gains, self.u)
+        self.controlling = False
         self.time_usec: int | None = None
+        self.ekf_start_usec: int | None = None
         self.reply = None
         self.next_control_usec = 0
         self.last_gps = None
         self.control_periods: list[float] = []  # wall-clock seconds between control updates
         self._last_control_wall: float | None = None
+
+    def _initial_brakes(self) -> np.ndarray:
+        brakes = self.options.initial_brakes_nm
+        if brakes is None:
+            return np.zeros(4)
+        u1, u_lateral = brakes
+        return np.array([u1, 0.0, u_lateral, u_lateral])
 
     # --- the loop -------------------------------------------------------------------------
     def stop(self, *_args) -> None:
@@ -139,7 +148,10 @@ class FlightController:
         dt = 0.004 if self.time_usec is None else (t - self.time_usec) * 1e-6
         self.time_usec = t
         self._estimate(msg, dt)
-        if t >= self.next_control_usec and self.ekf.initialised:
+        if not self.controlling and self._ready_to_control(t):
+            self.controlling = True
+            self.face.statustext(f"FC: estimator settled at t = {t * 1e-6:.1f} s, control on")
+        if t >= self.next_control_usec and self.controlling:
             self._control()
             period = int(round(1e6 / self.control_rate_hz))
             while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
@@ -147,6 +159,13 @@ class FlightController:
         brakes = self.u if self.armed else np.zeros(4)
         self.reply = encode_controls(self.hil.mav, t, brakes, armed=self.armed)
         self.hil.send(self.reply)
+
+    def _ready_to_control(self, t_usec: int) -> bool:
+        if not self.ekf.initialised:
+            return False
+        if self.ekf_start_usec is None:
+            self.ekf_start_usec = t_usec
+        return self.ekf.settled or (t_usec - self.ekf_start_usec) * 1e-6 >= SETTLE_LIMIT_S
 
     def _estimate(self, msg, dt: float) -> None:
         accel = (msg.xacc, msg.yacc, msg.zacc)

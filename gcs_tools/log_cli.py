@@ -70,7 +70,7 @@ def plot_main(args: argparse.Namespace) -> int:
 
     try:
         log_info(args.log)  # a clear message for a missing or unfinished file
-        series, _ = series_from_log(args.log)
+        series, estimate = series_from_log(args.log)
     except LogError as err:
         print(f"autogyro plot: error: {err}", file=sys.stderr)
         return 2
@@ -79,6 +79,8 @@ def plot_main(args: argparse.Namespace) -> int:
         return 2
     out = Path(args.out) if args.out else Path(args.log).parent
     out.mkdir(parents=True, exist_ok=True)
-    draw_figures(series, out, f"{Path(args.log).stem}: from the log")
-    print(f"drew attitude_control.png and rotor_states.png in {out}/")
+    draw_figures(series, out, f"{Path(args.log).stem}: from the log", estimate)
+    drawn = "attitude_control.png, rotor_states.png" + (", estimator.png" if estimate["t_s"].size
+                                                          > 1 else "")
+    print(f"drew {drawn} in {out}/")
     return 0

@@ -116,3 +116,32 @@ def rotor_figure(series, path: Path, title: str = "") -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def estimator_figure(truth, estimate, path: Path, title: str = "") -> Path:
+    """The flight controller's EKF against the truth: each angle, and the error (deg)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
+    t_e = estimate["t_s"]
+    for row, (name, label) in enumerate((("xi_deg", "roll xi"), ("beta_deg", "pitch beta"),
+                                         ("chi_deg", "yaw chi"))):
+        truth_at = np.interp(t_e, truth["t_s"], truth[name])
+        error = estimate[name] - truth_at
+        ax = axes[row, 0]
+        ax.plot(truth["t_s"], truth[name], color="black", lw=1.0, label="truth")
+        ax.plot(t_e, estimate[name], color="tab:blue", lw=0.7, alpha=0.8, label="EKF estimate")
+        ax.set_ylabel(f"{label} (deg)")
+        ax = axes[row, 1]
+        ax.plot(t_e, error, color="tab:red", lw=0.6)
+        rms = float(np.sqrt(np.mean(error[t_e >= 10.0] ** 2))) if np.any(t_e >= 10) else np.nan
+        ax.axhline(0.0, color="grey", lw=0.5)
+        ax.set_ylabel("estimate - truth (deg)")
+        ax.set_title(f"{label}: RMS {rms:.4f} deg after 10 s", fontsize=9)
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    fig.suptitle(title or "estimator vs truth")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

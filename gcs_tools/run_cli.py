@@ -18,7 +18,7 @@ import numpy as np
 from .chain import run_chain
 from .log_series import estimator_error, series_from_log
 from .offline import SIGNALS, run_offline
-from .plots import attitude_figure, rotor_figure
+from .plots import attitude_figure, estimator_figure, rotor_figure
 from .progress import Progress
 from .scenario import Scenario, ScenarioError, load_scenario
 from .verdict import evaluate_check, json_safe, summarize
@@ -63,9 +63,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def draw_figures(series: dict, out: Path, title: str) -> None:
+def draw_figures(series: dict, out: Path, title: str, estimate: dict | None = None) -> None:
     attitude_figure(series, out / "attitude_control.png", title)
     rotor_figure(series, out / "rotor_states.png", title)
+    if estimate is not None and estimate["t_s"].size > 1:
+        estimator_figure(series, estimate, out / "estimator.png", title)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -76,13 +78,14 @@ def main(args: argparse.Namespace) -> int:
     progress = Progress(scenario.duration_s, not args.quiet)
     if args.offline:
         summary, series, title = _offline(scenario, out, progress)
+        estimate = None
     else:
-        summary, series, title = _chain(scenario, Path(args.scenario), out, args.speed, progress,
-                                        tuple(args.station_port))
+        summary, series, estimate, title = _chain(scenario, Path(args.scenario), out,
+                                                  args.speed, progress, tuple(args.station_port))
     progress.close()
     (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
     if series is not None and series["t_s"].size > 1:
-        draw_figures(series, out, title)
+        draw_figures(series, out, title, estimate)
     _report(summary, out)
     return 0 if summary["passed"] else 1
 
@@ -124,7 +127,7 @@ def _chain(scenario: Scenario, path: Path, out: Path, speed: str, progress, stat
     summary["real_time_factor"] = result.sim_time_s / max(result.wall_time_s, 1e-9)
     summary["chain"] = _chain_figures(result, series, estimate)
     title = f"{scenario.name}: full MAVLink chain, controller on the EKF estimate"
-    return summary, (series if series["t_s"].size >= 2 else None), title
+    return summary, (series if series["t_s"].size >= 2 else None), estimate, title
 
 
 def _chain_figures(result, series: dict, estimate: dict) -> dict:

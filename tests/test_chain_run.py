@@ -43,7 +43,8 @@ def test_smoke_through_the_chain_passes_and_writes_everything(chain_run):
     assert code == 0, stdout + stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["mode"] == "chain" and summary["passed"] and summary["failure"] is None
-    for name in ("smoke.mcap", "attitude_control.png", "rotor_states.png", "timeseries.npz"):
+    for name in ("smoke.mcap", "attitude_control.png", "rotor_states.png", "estimator.png",
+                 "timeseries.npz"):
         assert (out / name).stat().st_size > 1000, name
     assert not (out / "smoke.mcap.part").exists()
     chain = summary["chain"]
@@ -111,6 +112,7 @@ def test_plot_redraws_the_figures_from_the_log(chain_run, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "attitude_control.png").stat().st_size > 1000
     assert (tmp_path / "rotor_states.png").stat().st_size > 1000
+    assert (tmp_path / "estimator.png").stat().st_size > 1000
 
 
 def test_log_info_command_and_a_missing_file(chain_run, tmp_path):
