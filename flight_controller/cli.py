@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sitl import signing
 from sitl.link import PortInUseError
 from sitl.process import instance_port
 
@@ -46,6 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gcs-timeout", type=float, default=5.0, metavar="S",
                    help="a ground station silent for S wall seconds after its last HEARTBEAT "
                         "is lost: the last reference is held and a STATUSTEXT says so (5)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="sign the ground-station link (MAVLink 2): FILE holds 64 hex digits "
+                        "or a passphrase (MAVProxy's `signing setup`); unsigned or wrongly "
+                        "signed messages but HEARTBEAT are then refused")
     p.add_argument("--stats", metavar="FILE", help="write loop statistics as JSON on exit")
     return p
 
@@ -74,13 +79,20 @@ def main(argv=None) -> int:
     for port in args.gcs_port or ():
         if not 1 <= port <= 65535:
             raise SystemExit(f"autogyro-fc: error: --gcs-port {port}: must be in [1, 65535]")
+    key = None
+    if args.signing_key:
+        try:
+            key = signing.load_key(args.signing_key)
+        except signing.SigningKeyError as err:
+            raise SystemExit(f"autogyro-fc: error: --signing-key: {err}")
     options = FcOptions(sitl_port=instance_port(HIL_PORT, args.instance, args.sitl_port),
                         gcs_ports=tuple(args.gcs_port) if args.gcs_port else
                         tuple(instance_port(p, args.instance) for p in GCS_PORTS),
                         control_rate_hz=args.rate, beta_ref_deg=args.beta,
                         armed=not args.disarmed, initial_brakes_nm=_brakes(args.initial_brakes),
                         duration_s=args.duration, idle_exit_s=args.idle_exit,
-                        param_file=args.param_file, gcs_timeout_s=args.gcs_timeout)
+                        param_file=args.param_file, gcs_timeout_s=args.gcs_timeout,
+                        signing_key=key)
     try:
         fc = FlightController(options)
     except PortInUseError as err:
@@ -106,7 +118,10 @@ def main(argv=None) -> int:
              "reference_deg": np.degrees(fc.reference_rad).tolist(),
              "parameters": {name: fc.face.params.get(name) for name in fc.face.params.names},
              "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
-             if periods.size else None}
+             if periods.size else None,
+             "station_bad_frames": fc.face.link.counters.bad_frames,
+             "station_signature_refusals": signing.refused(fc.face.link.mav),
+             "hil_bad_frames": fc.hil.counters.bad_frames}
     print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
     if args.stats:
         Path(args.stats).write_text(json.dumps(stats) + "\n")

@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from sitl import conventions
+from sitl import conventions, signing
 from sitl.hil import RAD_S_TO_RPM, ROTOR_RPM_NAMES
 from sitl.link import MavlinkEndpoint, mavlink, mavlink_text, saturate_int16
 
@@ -52,6 +52,8 @@ class GroundStationFace:
     def __init__(self, fc, options):
         self.fc = fc
         self.link = MavlinkEndpoint(bind_host=options.host, system_id=1, component_id=1)
+        if options.signing_key is not None:
+            signing.enable(self.link.mav, options.signing_key)
         self.targets = {(options.host, port) for port in options.gcs_ports}
         self._next: dict[int, float] = {}
         self.rates = dict(DEFAULT_RATES_HZ)

@@ -48,6 +48,7 @@ class FcOptions:
     idle_exit_s: float | None = None  # stop after this long without sensors, once started
     param_file: str | None = None  # where MAV_CMD_PREFLIGHT_STORAGE saves the parameters
     gcs_timeout_s: float = 5.0  # ground station silent this long (wall) = link lost
+    signing_key: bytes | None = None  # MAVLink 2 signing on the ground-station link
 
 
 
