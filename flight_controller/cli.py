@@ -105,7 +105,8 @@ def main(argv=None) -> int:
                   file=sys.stderr)
     signal.signal(signal.SIGINT, fc.stop)
     signal.signal(signal.SIGTERM, fc.stop)
-    print(f"autogyro-fc: ready, HIL to {options.host}:{options.sitl_port}, stations on "
+    print(f"autogyro-fc: ready, HIL to {options.host}:{options.sitl_port} from port "
+          f"{fc.hil.port}, station socket {fc.face.link.port}, stations on "
           f"{', '.join(str(p) for p in options.gcs_ports)}",
           file=sys.stderr, flush=True)
     try:
@@ -121,7 +122,10 @@ def main(argv=None) -> int:
              if periods.size else None,
              "station_bad_frames": fc.face.link.counters.bad_frames,
              "station_signature_refusals": signing.refused(fc.face.link.mav),
-             "hil_bad_frames": fc.hil.counters.bad_frames}
+             "hil_bad_frames": fc.hil.counters.bad_frames,
+             "hil_foreign_frames": fc.foreign_hil_frames,
+             "rejected_sensor_frames": fc.rejected_sensor_frames,
+             "dropped_statustexts": fc.face.dropped_statustexts}
     print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
     if args.stats:
         Path(args.stats).write_text(json.dumps(stats) + "\n")

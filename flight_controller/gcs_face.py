@@ -2,7 +2,7 @@
 
 Identity sysid 1, compid 1, MAV_TYPE_KITE (there is no autogyro type), MAV_AUTOPILOT_GENERIC;
 HEARTBEAT custom_mode in PX4's layout with main mode 6 (offboard) since the reference comes
-from outside. Sent to UDP 14550 and 14540 (+10 x instance) and to every station heard from, at
+from outside. Sent to UDP 14550 and 14540 (+10 x instance) and to every station that sends HEARTBEATs (at most 8), at
 wall-clock rates (telemetry is for people and stations, whatever the simulation speed),
 each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz, ATTITUDE 50 Hz (the
 estimate), ATTITUDE_TARGET 10 Hz (the active reference), GLOBAL_POSITION_INT,
@@ -37,6 +37,8 @@ PX4_OFFBOARD = 6 << 16
 IGNORE_ATTITUDE = 128
 FTP_NAK, FTP_ERROR_UNKNOWN_COMMAND = 129, 7
 IGNORE_RATES = 7  # type_mask bits 0-2: the body rates are not part of the target
+MAX_STATIONS = 8
+STATUSTEXT_PER_S = 5  # more in one second are dropped and counted (a flood cannot echo)
 DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: 1.0, mavlink.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 50.0, mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: 10.0,
@@ -65,6 +67,8 @@ class GroundStationFace:
         self.reference_limits_deg = dict(REFERENCE_LIMITS_DEG)
         self.last_station_heartbeat: float | None = None  # wall clock
         self.station_lost = False
+        self._text_second, self._texts_this_second = -1, 0
+        self.dropped_statustexts = 0
 
     def _send(self, msg) -> None:
         buf = msg.pack(self.link.mav)
@@ -74,7 +78,8 @@ class GroundStationFace:
     def service(self, sim_time_s: float) -> None:
         """Answers what arrived and sends what is due (wall-clock rates)."""
         for msg, address, _ in self.link.receive(0.0):
-            self.targets.add(address)
+            if msg.get_type() == "HEARTBEAT":
+                self._add_station(address)
             self.handle(msg, address)
         now = time.monotonic()
         self.boot_ms = int(sim_time_s * 1000) & 0xFFFFFFFF
@@ -84,6 +89,13 @@ class GroundStationFace:
                 for msg in self._messages(msg_id):
                     self._send(msg)
         self._watch_stations(now)
+
+    def _add_station(self, address) -> None:
+        """Stations that send HEARTBEATs get the telemetry (replies go to any sender); at most
+        MAX_STATIONS, the configured ports first, so a crowd of senders cannot load the link."""
+        if address in self.targets or len(self.targets) >= MAX_STATIONS:
+            return
+        self.targets.add(address)
 
     def _messages(self, msg_id: int) -> list:
         """What msg_id stands for now: usually one message, several NAMED_VALUE_FLOATs."""
@@ -292,7 +304,14 @@ class GroundStationFace:
         return mavlink.MAV_RESULT_ACCEPTED
 
     def statustext(self, text: str) -> None:
-        """To every station (the one that caused it is among them: it has talked to us)."""
+        """To every station, at most STATUSTEXT_PER_S a second."""
+        second = int(time.monotonic())
+        if second != self._text_second:
+            self._text_second, self._texts_this_second = second, 0
+        self._texts_this_second += 1
+        if self._texts_this_second > STATUSTEXT_PER_S:
+            self.dropped_statustexts += 1
+            return
         self._send(self.link.mav.statustext_encode(mavlink.MAV_SEVERITY_WARNING,
                                                    text.encode()[:50]))
 

@@ -52,6 +52,14 @@ class FcOptions:
 
 
 
+SENSOR_FIELDS = ("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag", "zmag",
+                 "abs_pressure", "pressure_alt")
+
+
+def _finite_sensor(msg) -> bool:
+    return all(math.isfinite(getattr(msg, name)) for name in SENSOR_FIELDS)
+
+
 class FlightController:
     def __init__(self, options: FcOptions, gains: AttitudeGains = AttitudeGains(),
                  estimator: EstimatorParams = EstimatorParams()):
@@ -65,6 +73,8 @@ class FlightController:
         self.gps_report = None  # the last HIL_GPS, for GPS_RAW_INT
         self.rotor_rpm: list[float] | None = None  # the generators' tachometers, rpm
         self.tether_tension_n: float | None = None  # the load cell at C
+        self.foreign_hil_frames = 0
+        self.rejected_sensor_frames = 0  # HIL_SENSOR with a non-finite reading
         self._stop = False
         self.reset()
 
@@ -103,7 +113,10 @@ class FlightController:
                     mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
                     mavlink.MAV_STATE_ACTIVE))
                 next_beat = now + 1.0
-            for msg, _, _ in self.hil.receive(0.05, spin_s=SPIN_S):
+            for msg, address, _ in self.hil.receive(0.05, spin_s=SPIN_S):
+                if address != self.hil.remote:
+                    self.foreign_hil_frames += 1  # only the SITL speaks on the HIL link
+                    continue
                 kind = msg.get_type()
                 if kind == "HIL_SENSOR":
                     last_sensor_wall = time.monotonic()
@@ -148,7 +161,10 @@ class FlightController:
             self.reset()
         dt = 0.004 if self.time_usec is None else (t - self.time_usec) * 1e-6
         self.time_usec = t
-        self._estimate(msg, dt)
+        if _finite_sensor(msg):
+            self._estimate(msg, dt)
+        else:  # a broken reading never reaches the filter; the step is still answered
+            self.rejected_sensor_frames += 1
         if not self.controlling and self._ready_to_control(t):
             self.controlling = True
             self.face.statustext(f"FC: estimator settled at t = {t * 1e-6:.1f} s, control on")

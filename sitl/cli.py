@@ -109,7 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.trim_file:
         _write_trim(args.trim_file, start)
     print(f"autogyro-sitl: ready, HIL on UDP {options.host}:{sitl.hil.port}, truth to "
-          f"{options.host}:{options.truth_port}", file=sys.stderr, flush=True)
+          f"{options.host}:{options.truth_port} from port {sitl.truth_link.port}",
+          file=sys.stderr, flush=True)
     try:
         stats = sitl.run()
     finally:

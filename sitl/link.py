@@ -150,6 +150,15 @@ class MavlinkEndpoint:
         return False
 
     def _parse(self, data: bytes) -> list:
+        """The frames of one datagram. UDP keeps message boundaries, so the parser starts
+        clean for every datagram: a truncated frame cannot swallow the start of the next
+        datagram's good one."""
+        if self.mav.buf_index < len(self.mav.buf):
+            self.counters.bad_frames += 1  # the previous datagram ended inside a frame
+        self.mav.buf = bytearray()
+        self.mav.buf_index = 0
+        self.mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        self.mav.have_prefix_error = False
         try:
             parsed = self.mav.parse_buffer(data) or []
         except Exception:  # pymavlink raises on some malformed input even when robust

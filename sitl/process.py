@@ -11,6 +11,9 @@ Controls, by mode:
 - before the first answer: by default simulated time is held at t = 0 (sensors re-sent) until
   the flight controller answers, so a run does not depend on when the flight controller
   started; with `free_run` it integrates in real time with the brakes released (PX4 style).
+One flight controller at a time: while in lockstep, HIL frames from any other address are
+ignored and counted (foreign_frames); after a lockstep loss whoever answers next becomes the
+flight controller (a restarted one resumes control).
 Speed: 1 = real time, N = N x real time, None (max) = as fast as the lockstep goes. The same
 seed, parameters and initial state give the same trajectory at every speed.
 """
@@ -85,6 +88,7 @@ class SitlStats:
     max_lag_s: float = 0.0
     max_gap_s: float = 0.0
     bad_frames: int = 0
+    foreign_frames: int = 0  # HIL frames from another address while in lockstep, ignored
     rejected_param_sets: int = 0
     diverged: str | None = None
     final_state: list = field(default_factory=list)
@@ -290,6 +294,9 @@ class Sitl:
             return None
         answer = None
         for msg, address, _ in self.hil.receive():
+            if self.lockstep and address != self.fc_address:
+                self.stats.foreign_frames += 1  # one flight controller at a time (see run())
+                continue
             kind = msg.get_type()
             if kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
                 self.fc_address = address

@@ -27,6 +27,7 @@ def _start_and_wait(args: list[str], ready_prefix: str, timeout: float):
     while time.monotonic() < deadline:
         line = proc.stderr.readline()
         if line.startswith(ready_prefix):
+            proc.ready_line = line  # which ports it bound, for tests that aim at them
             return proc
         seen.append(line)
         if not line and proc.poll() is not None:
