@@ -125,7 +125,8 @@ def main(argv=None) -> int:
              "hil_bad_frames": fc.hil.counters.bad_frames,
              "hil_foreign_frames": fc.foreign_hil_frames,
              "rejected_sensor_frames": fc.rejected_sensor_frames,
-             "dropped_statustexts": fc.face.dropped_statustexts}
+             "dropped_statustexts": fc.face.dropped_statustexts,
+             "sensor_losses": fc.sensor_losses, "estimator_restarts": fc.estimator_restarts}
     print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
     if args.stats:
         Path(args.stats).write_text(json.dumps(stats) + "\n")

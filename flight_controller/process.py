@@ -4,7 +4,14 @@ HIL_ACTUATOR_CONTROLS out, and a MAVLink face for ground stations.
 The flight controller's clock is the last HIL_SENSOR time_usec (the SITL owns time). Control
 starts once the EKF has settled (attitude 1-sigma below 0.1 deg on every axis, or after
 SETTLE_LIMIT_S at the latest); until then the brakes hold their initial (trim) values, so the
-filter's start-up transient never reaches the vehicle. Every
+filter's start-up transient never reaches the vehicle.
+
+Sensor loss (the documented safe state): with no HIL_SENSOR for sensor_timeout_s (wall) the
+flight controller says so by STATUSTEXT and, having nothing to answer, stops commanding; the
+SITL then releases the brakes after its lockstep timeout (braking released = the rotors simply
+autorotate, the vehicle's passive state). When sensors return after a gap of more than
+SENSOR_GAP_S of simulated time the estimator is restarted and the controller holds its last
+torques until the filter has settled again, then resumes from its integrators. Every
 HIL_SENSOR is answered with the controls for its time_usec; a resent (duplicate) one gets the
 same answer again without touching the filter or the integrators; time going backwards means
 the SITL restarted, so the filter and the integrators are reset. The controller runs at its own
@@ -32,6 +39,7 @@ DEFAULT_HOME = (28.6024, -81.2001, 30.0)
 SPIN_S = 0.002  # poll before sleeping while waiting for sensors (see MavlinkEndpoint.receive)
 MAG_BITS, PRESSURE_ALT_BIT = 0x1C0, 1 << 11
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
+SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
 
 
 @dataclass(frozen=True)
@@ -49,6 +57,7 @@ class FcOptions:
     param_file: str | None = None  # where MAV_CMD_PREFLIGHT_STORAGE saves the parameters
     gcs_timeout_s: float = 5.0  # ground station silent this long (wall) = link lost
     signing_key: bytes | None = None  # MAVLink 2 signing on the ground-station link
+    sensor_timeout_s: float = 0.5  # no HIL_SENSOR this long (wall) = sensors lost
 
 
 
@@ -74,6 +83,9 @@ class FlightController:
         self.rotor_rpm: list[float] | None = None  # the generators' tachometers, rpm
         self.tether_tension_n: float | None = None  # the load cell at C
         self.foreign_hil_frames = 0
+        self.sensors_lost = False
+        self.sensor_losses = 0
+        self.estimator_restarts = 0
         self.rejected_sensor_frames = 0  # HIL_SENSOR with a non-finite reading
         self._stop = False
         self.reset()
@@ -128,8 +140,19 @@ class FlightController:
                 elif kind == "STATUSTEXT":
                     self.face.forward_statustext(msg)
             self.face.service(self.sim_time_s)
+            self._watch_sensors(last_sensor_wall)
             if self._done(last_sensor_wall):
                 break
+
+    def _watch_sensors(self, last_sensor_wall) -> None:
+        if last_sensor_wall is None or self.sensors_lost:
+            return
+        silent = time.monotonic() - last_sensor_wall
+        if silent > self.options.sensor_timeout_s:
+            self.sensors_lost = True
+            self.sensor_losses += 1
+            self.face.statustext(f"FC: sensors lost at t = {self.sim_time_s:.1f} s, "
+                                 f"not commanding")
 
     def _instrument(self, name: str, value: float) -> None:
         if name == "TETHER_T":
@@ -156,9 +179,14 @@ class FlightController:
         if t == self.time_usec and self.reply is not None:
             self.hil.send(self.reply)  # a resend: same question, same answer
             return
+        if self.sensors_lost:
+            self.sensors_lost = False
+            self.face.statustext(f"FC: sensors back at t = {t * 1e-6:.1f} s")
         if self.time_usec is not None and t < self.time_usec:
             self.face.statustext("FC: sensor time went backwards, filter reset")
             self.reset()
+        elif self.time_usec is not None and (t - self.time_usec) * 1e-6 > SENSOR_GAP_S:
+            self._restart_estimator((t - self.time_usec) * 1e-6)
         dt = 0.004 if self.time_usec is None else (t - self.time_usec) * 1e-6
         self.time_usec = t
         if _finite_sensor(msg):
@@ -176,6 +204,14 @@ class FlightController:
         brakes = self.u if self.armed else np.zeros(4)
         self.reply = encode_controls(self.hil.mav, t, brakes, armed=self.armed)
         self.hil.send(self.reply)
+
+    def _restart_estimator(self, gap_s: float) -> None:
+        """After a gap the filter's state is stale: start it again, hold the torques meanwhile."""
+        self.face.statustext(f"FC: {gap_s:.1f} s sensor gap, estimator restarted")
+        self.ekf = NavigationEkf(self.estimator_params)
+        self.controlling = False
+        self.ekf_start_usec = None
+        self.estimator_restarts += 1
 
     def _ready_to_control(self, t_usec: int) -> bool:
         if not self.ekf.initialised:

@@ -1,0 +1,186 @@
+"""Faults on the HIL link and of the processes, with real processes and a lossy UDP proxy
+between them: no deadlock, sensor loss detected and recovered from, a killed flight controller
+replaced, a killed SITL noticed. Loopback only; each run bounded."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from sitl.link import MavlinkEndpoint, mavlink_text
+from tests.sitl_harness import ROOT, finish, free_ports, start_fc, start_sitl
+
+FC_ARGS = ("--initial-brakes=-0.41,-0.21", "--idle-exit", "4")
+
+
+def start_proxy(listen: int, sitl_port: int, *args: str):
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.faults.lossy_proxy", "--listen",
+                             str(listen), "--sitl-port", str(sitl_port), *args], cwd=ROOT,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stderr.readline().startswith("lossy_proxy: ready")
+    return proc
+
+
+class Listener:
+    """Collects the truth stream's pitch and a station's status texts."""
+
+    def __init__(self, truth_port: int):
+        self.truth = MavlinkEndpoint(bind_port=truth_port)
+        self.station = MavlinkEndpoint(system_id=255, component_id=190)
+        self.t, self.beta, self.texts = [], [], []
+
+    def pump(self, seconds: float, until=None) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            for msg, _, _ in self.truth.receive(0.01):
+                if msg.get_type() == "ATTITUDE":
+                    self.t.append(msg.time_boot_ms * 1e-3)
+                    self.beta.append(math.degrees(msg.pitch))
+                elif msg.get_type() == "STATUSTEXT":  # the SITL's own
+                    self.texts.append(mavlink_text(msg.text))
+            for msg, _, _ in self.station.receive(0.0):
+                if msg.get_type() == "STATUSTEXT":
+                    self.texts.append(mavlink_text(msg.text))
+            if until is not None and until(self):
+                return
+
+    def said(self, words: str) -> bool:
+        return any(words in text for text in self.texts)
+
+    def beta_error_after(self, t0: float) -> np.ndarray:
+        t, beta = np.array(self.t), np.array(self.beta)
+        return np.abs(beta[t >= t0] - 4.5)
+
+    def close(self):
+        self.truth.close()
+        self.station.close()
+
+
+def _lossy_run(tmp_path, duration: float, *proxy_args: str):
+    hil, truth_port, proxy_port = free_ports(3)
+    listener = Listener(truth_port)
+    # the SITL binds its port before the proxy opens an ephemeral socket that could take it
+    sitl = start_sitl(hil, truth_port, "--speed", "max", "--duration", str(duration),
+                      "--stats", str(tmp_path / "sitl.json"))
+    proxy = start_proxy(proxy_port, hil, "--stats", str(tmp_path / "proxy.json"), *proxy_args)
+    fc = start_fc(proxy_port, "--gcs-port", str(listener.station.port), *FC_ARGS,
+                  "--stats", str(tmp_path / "fc.json"))
+    listener.pump(600, until=lambda _: sitl.poll() is not None)
+    code, err = finish(sitl, timeout=60)
+    finish(fc, timeout=60)
+    proxy.send_signal(signal.SIGTERM)
+    proxy.wait(10)
+    listener.close()
+    assert code == 0, err
+    return (listener, json.loads((tmp_path / "sitl.json").read_text()),
+            json.loads((tmp_path / "fc.json").read_text()),
+            json.loads((tmp_path / "proxy.json").read_text()))
+
+
+def test_five_percent_loss_each_way_holds_beta(tmp_path):
+    listener, sitl, fc, proxy = _lossy_run(tmp_path, 40.0, "--loss", "0.05", "--seed", "4")
+    assert proxy["dropped"]["to_sitl"] > 100 and proxy["dropped"]["to_fc"] > 100
+    assert sitl["resends"] > 100 and sitl["lockstep_losses"] == 0  # resent, never stuck
+    assert sitl["steps"] == 10000
+    assert listener.beta_error_after(15.0).max() < 0.1
+
+
+def test_delay_duplication_and_reordering_do_not_deadlock(tmp_path):
+    listener, sitl, fc, proxy = _lossy_run(tmp_path, 20.0, "--delay-ms", "2", "--duplicate",
+                                           "0.05", "--reorder", "0.05", "--seed", "5")
+    assert proxy["duplicated"]["to_fc"] > 50 and proxy["reordered"]["to_sitl"] > 50
+    assert sitl["steps"] == 5000 and sitl["lockstep_losses"] == 0
+    assert sitl["stale_controls"] > 0  # duplicates and late answers were recognised
+    assert np.all(np.isfinite(sitl["final_state"]))
+    assert abs(np.degrees(sitl["final_state"][4]) - 4.5) < 0.2
+
+
+def test_blackout_sensor_loss_detected_and_recovered(tmp_path):
+    """The link is cut for 3 s once control is on: the SITL releases the brakes and runs on in
+    real time, the flight controller reports the loss; when the link returns it sees the gap in
+    simulated time, restarts its estimator, holds its torques until the filter has settled,
+    controls again, and the SITL is back in lockstep."""
+    hil, truth_port, proxy_port = free_ports(3)
+    listener = Listener(truth_port)
+    sitl = start_sitl(hil, truth_port, "--speed", "2", "--duration", "60", "--stats",
+                      str(tmp_path / "sitl.json"))
+    proxy = start_proxy(proxy_port, hil, "--blackout", "8:3")
+    fc = start_fc(proxy_port, "--gcs-port", str(listener.station.port), *FC_ARGS,
+                  "--stats", str(tmp_path / "fc.json"))
+    try:
+        listener.pump(300, until=lambda _: sitl.poll() is not None)
+    finally:
+        code, err = finish(sitl, timeout=120)
+        finish(fc, timeout=60)
+        proxy.terminate()
+        proxy.wait(10)
+        listener.close()
+    assert code == 0, err
+    sitl_stats = json.loads((tmp_path / "sitl.json").read_text())
+    fc_stats = json.loads((tmp_path / "fc.json").read_text())
+    texts = listener.texts
+    assert listener.said("flight controller silent, brakes released"), texts
+    assert listener.said("sensors lost") and listener.said("sensors back"), texts
+    assert listener.said("sensor gap") and fc_stats["estimator_restarts"] == 1, texts
+    assert sum("control on" in t for t in texts) == 2, texts  # settled again, controlling
+    assert sitl_stats["lockstep_losses"] == 1
+    assert sitl_stats["lockstep_steps"] > 0.8 * sitl_stats["steps"]  # back in lockstep
+    assert listener.beta_error_after(55.0).max() < 0.15
+
+
+def test_killed_flight_controller_is_replaced(tmp_path):
+    hil, truth_port = free_ports(2)
+    listener = Listener(truth_port)
+    first = start_fc(hil, "--gcs-port", str(listener.station.port), *FC_ARGS)
+    sitl = start_sitl(hil, truth_port, "--speed", "2", "--duration", "60", "--stats",
+                      str(tmp_path / "sitl.json"))
+    second = None
+    try:
+        listener.pump(60, until=lambda s: s.said("control on"))
+        first.kill()
+        first.wait(10)
+        listener.pump(3.0)
+        second = start_fc(hil, "--gcs-port", str(listener.station.port), *FC_ARGS,
+                          "--stats", str(tmp_path / "fc2.json"))
+        listener.pump(300, until=lambda _: sitl.poll() is not None)
+    finally:
+        code, err = finish(sitl, timeout=120)
+        if second is not None:
+            finish(second, timeout=60)
+        listener.close()
+    assert code == 0, err
+    stats = json.loads((tmp_path / "sitl.json").read_text())
+    assert listener.said("flight controller silent, brakes released")
+    assert stats["lockstep_losses"] == 1
+    fc2 = json.loads((tmp_path / "fc2.json").read_text())
+    assert fc2["control_updates"] > 1000  # the new one controlled
+    assert abs(np.degrees(stats["final_state"][4]) - 4.5) < 0.15
+
+
+def test_killed_sitl_is_noticed_and_commanding_stops(tmp_path):
+    hil, truth_port = free_ports(2)
+    listener = Listener(truth_port)
+    fc = start_fc(hil, "--gcs-port", str(listener.station.port), *FC_ARGS[:1],
+                  "--stats", str(tmp_path / "fc.json"))
+    sitl = start_sitl(hil, truth_port, "--speed", "1")
+    try:
+        listener.pump(60, until=lambda s: s.said("control on"))
+        sitl.kill()
+        sitl.wait(10)
+        listener.pump(5.0, until=lambda s: s.said("sensors lost"))
+        assert listener.said("sensors lost")
+    finally:
+        if sitl.poll() is None:
+            sitl.kill()
+        fc.send_signal(signal.SIGTERM)
+        finish(fc, timeout=30)
+        listener.close()
+    stats = json.loads((tmp_path / "fc.json").read_text())
+    assert stats["sensor_losses"] == 1
