@@ -126,7 +126,8 @@ def main(argv=None) -> int:
              "hil_foreign_frames": fc.foreign_hil_frames,
              "rejected_sensor_frames": fc.rejected_sensor_frames,
              "dropped_statustexts": fc.face.dropped_statustexts,
-             "sensor_losses": fc.sensor_losses, "estimator_restarts": fc.estimator_restarts}
+             "sensor_losses": fc.sensor_losses, "estimator_restarts": fc.estimator_restarts,
+             "sensor_faults_detected": fc.health.faults_seen}
     print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
     if args.stats:
         Path(args.stats).write_text(json.dumps(stats) + "\n")

@@ -11,7 +11,12 @@ flight controller says so by STATUSTEXT and, having nothing to answer, stops com
 SITL then releases the brakes after its lockstep timeout (braking released = the rotors simply
 autorotate, the vehicle's passive state). When sensors return after a gap of more than
 SENSOR_GAP_S of simulated time the estimator is restarted and the controller holds its last
-torques until the filter has settled again, then resumes from its integrators. Every
+torques until the filter has settled again, then resumes from its integrators.
+
+Sensor faults (sensor_health.py): a stuck or silent magnetometer, barometer or GPS is left out
+of the filter until it is healthy again (the attitude rests on the others); a stuck or silent
+IMU leaves nothing to propagate on, so the torques are held and, once it is back, the estimator
+restarts and control resumes when it has settled. Each transition is reported by STATUSTEXT. Every
 HIL_SENSOR is answered with the controls for its time_usec; a resent (duplicate) one gets the
 same answer again without touching the filter or the integrators; time going backwards means
 the SITL restarted, so the filter and the integrators are reset. The controller runs at its own
@@ -33,11 +38,12 @@ from sitl.link import LOOPBACK, MavlinkEndpoint, mavlink, mavlink_text
 from .attitude import AttitudeGains, Integrators, control, initial_integrators
 from .estimator import EstimatorParams, NavigationEkf
 from .gcs_face import GroundStationFace
+from .sensor_health import SensorHealth
 
 HIL_PORT = 4560
 DEFAULT_HOME = (28.6024, -81.2001, 30.0)
 SPIN_S = 0.002  # poll before sleeping while waiting for sensors (see MavlinkEndpoint.receive)
-MAG_BITS, PRESSURE_ALT_BIT = 0x1C0, 1 << 11
+IMU_BITS, MAG_BITS, PRESSURE_ALT_BIT = 0x3F, 0x1C0, 1 << 11
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
 
@@ -92,6 +98,8 @@ class FlightController:
 
     def reset(self) -> None:
         self.ekf = NavigationEkf(self.estimator_params)
+        self.health = SensorHealth()
+        self._last_predict_usec: int | None = None
         self.u = self._initial_brakes()
         self.integrators = Integrators() if self.options.initial_brakes_nm is None else \
             initial_integrators(self.gains, self.u)
@@ -187,12 +195,14 @@ class FlightController:
             self.reset()
         elif self.time_usec is not None and (t - self.time_usec) * 1e-6 > SENSOR_GAP_S:
             self._restart_estimator((t - self.time_usec) * 1e-6)
-        dt = 0.004 if self.time_usec is None else (t - self.time_usec) * 1e-6
         self.time_usec = t
         if _finite_sensor(msg):
-            self._estimate(msg, dt)
+            self._observe(msg, t * 1e-6)
+            self._estimate(msg, t)
         else:  # a broken reading never reaches the filter; the step is still answered
             self.rejected_sensor_frames += 1
+        if self.controlling and not self.health.healthy("imu"):
+            self.controlling = False  # nothing to propagate on: hold the torques
         if not self.controlling and self._ready_to_control(t):
             self.controlling = True
             self.face.statustext(f"FC: estimator settled at t = {t * 1e-6:.1f} s, control on")
@@ -205,36 +215,61 @@ class FlightController:
         self.reply = encode_controls(self.hil.mav, t, brakes, armed=self.armed)
         self.hil.send(self.reply)
 
-    def _restart_estimator(self, gap_s: float) -> None:
+    def _restart_estimator(self, gap_s: float, why: str = "") -> None:
         """After a gap the filter's state is stale: start it again, hold the torques meanwhile."""
-        self.face.statustext(f"FC: {gap_s:.1f} s sensor gap, estimator restarted")
+        reason = why or f"{gap_s:.1f} s sensor gap"
+        self.face.statustext(f"FC: {reason}, estimator restarted")
         self.ekf = NavigationEkf(self.estimator_params)
         self.controlling = False
         self.ekf_start_usec = None
         self.estimator_restarts += 1
 
     def _ready_to_control(self, t_usec: int) -> bool:
-        if not self.ekf.initialised:
+        if not self.ekf.initialised or not self.health.healthy("imu"):
             return False
         if self.ekf_start_usec is None:
             self.ekf_start_usec = t_usec
         return self.ekf.settled or (t_usec - self.ekf_start_usec) * 1e-6 >= SETTLE_LIMIT_S
 
-    def _estimate(self, msg, dt: float) -> None:
+    def _observe(self, msg, t_s: float) -> None:
+        bits, health = msg.fields_updated, self.health
+        if bits & IMU_BITS:
+            health.observe("imu", t_s, (msg.xacc, msg.yacc, msg.zacc, msg.xgyro, msg.ygyro,
+                                        msg.zgyro))
+        if bits & MAG_BITS:
+            health.observe("magnetometer", t_s, (msg.xmag, msg.ymag, msg.zmag))
+        if bits & PRESSURE_ALT_BIT:
+            health.observe("barometer", t_s, (msg.abs_pressure, msg.pressure_alt))
+        gps = self.last_gps
+        if gps is not None and gps.fix_type >= 3:
+            health.observe("gps", t_s, (gps.lat, gps.lon, gps.alt, gps.time_usec))
+        imu_was_healthy = health.healthy("imu")
+        for event in health.update(t_s):
+            self.face.statustext(f"FC: {event}")
+        if not imu_was_healthy and health.healthy("imu"):
+            self._restart_estimator(0.0, "IMU back")
+
+    def _estimate(self, msg, t_usec: int) -> None:
         accel = (msg.xacc, msg.yacc, msg.zacc)
         mag = (msg.xmag, msg.ymag, msg.zmag)
-        gps = self.last_gps
+        gps, health = self.last_gps, self.health
         self.last_gps = None
+        gps_ok = gps is not None and gps.fix_type >= 3 and health.healthy("gps")
         if not self.ekf.initialised:
-            if gps is not None and gps.fix_type >= 3:
+            if gps_ok and health.healthy("imu") and health.healthy("magnetometer"):
                 self.ekf.initialise(accel, mag, self._gps_position(gps), self._gps_velocity(gps))
+                self._last_predict_usec = t_usec
             return
+        if not (msg.fields_updated & IMU_BITS and health.healthy("imu")):
+            return  # no propagation on a stale or stuck IMU (control is held meanwhile)
+        dt = (t_usec - self._last_predict_usec) * 1e-6
+        self._last_predict_usec = t_usec
         self.ekf.predict((msg.xgyro, msg.ygyro, msg.zgyro), accel, dt)
-        if msg.fields_updated & MAG_BITS:
+        if msg.fields_updated & MAG_BITS and health.healthy("magnetometer"):
             self.ekf.update_mag(mag)
-        if msg.fields_updated & PRESSURE_ALT_BIT:
+        if msg.fields_updated & PRESSURE_ALT_BIT and health.healthy("barometer"):
             self.ekf.update_baro(msg.pressure_alt - self.options.home[2])
-        if gps is not None and gps.fix_type >= 3:
+        if gps_ok:
             self.ekf.update_gps(self._gps_position(gps), self._gps_velocity(gps))
 
     def _gps_position(self, gps) -> np.ndarray:

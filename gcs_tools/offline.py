@@ -1,7 +1,8 @@
 """The offline runner: model and controller in one process, the controller fed the true attitude.
 
-The same scenario later drives the full MAVLink chain; offline it is the reference that the
-chain must reproduce. Everything is deterministic: no clocks, no random sources in the loop.
+The same scenario drives the full MAVLink chain; offline it is the reference that the chain
+must reproduce. Of a scenario's vehicle faults, the brake faults and gusts act here too (the
+sensor faults need the sensors: chain runs only). The u_i recorded are the torques the rotors feel (faults included), as in the chain's truth. Everything is deterministic: no clocks, no random sources in the loop.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from sitl.model.model import DivergenceError, Model
 from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, R_MU, R_OMEGA,
                                 R_THRUST, wind_vector)
 from sitl.model.trim import Trim, trim
+from sitl import vehicle_faults
 from sitl.model.turbulence import WindField
 
 from .scenario import GAIN_KEYS, Scenario
@@ -101,18 +103,20 @@ def run_offline(scenario: Scenario,
         t = tick * control_dt
         while pending and pending[0].t_s <= t + 1e-9:
             env.apply(pending.pop(0).changes)
-        wind = field.step(env.wind_speed, env.wind_direction)
+        wind = field.step(env.wind_speed + vehicle_faults.gust_speed(scenario.faults, t),
+                          env.wind_direction)
         command = control(env.gains, state, x[layout.ATTITUDE], env.reference_rad,
                           control_dt)
         state, u = command.integrators, command.u
         try:
-            step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, u, wind)
+            applied = vehicle_faults.brakes(scenario.faults, t, u)
+            step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, applied, wind)
         except DivergenceError as err:
             divergence = err
             break
         x, out = step.x, step.outputs
         if (tick + 1) % record_every == 0:
-            rows.append(_row((tick + 1) * control_dt, x, u, out, env))
+            rows.append(_row((tick + 1) * control_dt, x, applied, out, env))
         if progress and (tick + 1) % progress_every == 0:
             progress((tick + 1) * control_dt, math.degrees(x[layout.BETA]))
     table = np.array(rows)

@@ -83,11 +83,22 @@ def main(args: argparse.Namespace) -> int:
         summary, series, estimate, title = _chain(scenario, Path(args.scenario), out,
                                                   args.speed, progress, tuple(args.station_port))
     progress.close()
+    summary["outcome"] = outcome(summary)
     (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
     if series is not None and series["t_s"].size > 1:
         draw_figures(series, out, title, estimate)
     _report(summary, out)
     return 0 if summary["passed"] else 1
+
+
+def outcome(summary: dict) -> str:
+    """controlled (every check holds), degraded (flying, some check fails), or crashed (the
+    model left its physical range, or a process died), with the reason."""
+    if summary.get("diverged"):
+        return f"crashed: {summary['diverged']}"
+    if summary.get("failure"):
+        return f"crashed: {summary['failure']}"
+    return "controlled" if summary.get("passed") else "degraded"
 
 
 def _judged(scenario: Scenario, series: dict, divergence=None) -> dict:
@@ -153,6 +164,7 @@ def _report(summary: dict, out: Path) -> None:
         print(f"FAIL  run diverged: {summary['diverged']}")
     if summary.get("failure"):
         print(f"FAIL  {summary['failure']}")
+    print(f"outcome: {summary['outcome']}")
     chain = summary.get("chain")
     if chain and "estimator_error_deg" in chain:
         e = chain["estimator_error_deg"]

@@ -23,6 +23,13 @@
     beta_ref_deg = 5.0                #   wind_speed_m_per_s, wind_direction_deg, and any
                                       #   [controller] gain (kp_beta, ki_beta, ..., u_min_nm)
 
+    [[faults]]                        # optional vehicle faults (sitl/vehicle_faults.py)
+    t_s = 300                         # onset; duration_s = 20 ends it (default: for ever)
+    kind = "brake_stuck"              # brake_stuck (rotor, torque_nm), brake_dead (rotor),
+    rotor = "A"                       #   sensor_stuck / sensor_dropout (sensor = "imu",
+    torque_nm = -0.8                  #   "magnetometer", "barometer"), gps_outage,
+                                      #   gust (speed_m_s)
+
     [[checks]]                        # stat of a signal over [from_s, to_s] within [min, max]
     name = "beta holds before the step"
     signal = "beta_error_deg"
@@ -31,12 +38,14 @@
     to_s = 2000
     max = 0.05
 
-A scenario is data: nothing in it is executed, and it names no files.
+A scenario is data: nothing in it is executed, and it names no files (its name, which names
+the outputs, is letters, digits, '_' and '-' only).
 """
 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -44,7 +53,12 @@ from typing import Any, Mapping
 
 from flight_controller.attitude import AttitudeGains
 from sitl.model.params import ParameterError, VehicleParams, params_from_dict
+from sitl.vehicle_faults import ROTORS as ROTOR_NAMES
+from sitl.vehicle_faults import SENSORS, VehicleFault
 
+SENSOR_NAMES = tuple(SENSORS)
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,64}")
 STATS = ("mean", "mean_abs", "max", "min", "max_abs", "final", "std")
 GAIN_KEYS = tuple(f.name for f in fields(AttitudeGains))
 ACTION_RANGES = {"beta_ref_deg": (-20.0, 30.0), "xi_ref_deg": (-20.0, 20.0),
@@ -89,6 +103,7 @@ class Scenario:
     record_interval_s: float
     actions: tuple[Action, ...] = ()
     checks: tuple[Check, ...] = ()
+    faults: tuple = ()  # VehicleFault
     source_text: str = field(default="", repr=False)
 
     @property
@@ -119,6 +134,14 @@ def _only(where: str, table: Mapping[str, Any], allowed) -> None:
     unknown = sorted(set(table) - set(allowed))
     if unknown:
         raise ScenarioError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
+
+
+def _name(value: Any) -> str:
+    """The scenario's name names its output files, so it may not name a path."""
+    if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value):
+        raise ScenarioError(f"name = {value!r}: 1-64 letters, digits, '_' or '-' (it becomes "
+                            f"the log's file name)")
+    return value
 
 
 def _gains(table: Mapping[str, Any]) -> tuple[float, AttitudeGains]:
@@ -169,10 +192,46 @@ def _check(index: int, raw: Any, duration: float, signals) -> Check:
     return Check(name, signal, stat, start, end, bounds.get("min"), bounds.get("max"))
 
 
+FAULT_KEYS = {"brake_stuck": ("rotor", "torque_nm"), "brake_dead": ("rotor",),
+              "sensor_stuck": ("sensor",), "sensor_dropout": ("sensor",), "gps_outage": (),
+              "gust": ("speed_m_s",)}
+
+
+def _fault(index: int, raw: Any, duration: float) -> VehicleFault:
+    where = f"[[faults]] #{index + 1}"
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(f"{where} must be a table")
+    kind = raw.get("kind")
+    if kind not in FAULT_KEYS:
+        raise ScenarioError(f"{where} kind = {kind!r}; allowed: {', '.join(FAULT_KEYS)}")
+    needed = FAULT_KEYS[kind]
+    _only(where, raw, ["t_s", "kind", "duration_s", *needed])
+    missing = [k for k in ("t_s", *needed) if k not in raw]
+    if missing:
+        raise ScenarioError(f"{where} ({kind}): missing {', '.join(missing)}")
+    values = {"t_s": _number(f"{where} t_s", raw["t_s"], 0.0, duration, "s"),
+              "duration_s": _number(f"{where} duration_s", raw.get("duration_s", 1e9), 1e-3,
+                                    1e9, "s")}
+    if "rotor" in needed:
+        if raw["rotor"] not in ROTOR_NAMES:
+            raise ScenarioError(f"{where} rotor = {raw['rotor']!r}; one of A, B, D, E")
+        values["rotor"] = ROTOR_NAMES.index(raw["rotor"])
+    if "torque_nm" in needed:
+        values["torque_nm"] = _number(f"{where} torque_nm", raw["torque_nm"], -1.0, 0.0, "Nm")
+    if "sensor" in needed:
+        if raw["sensor"] not in SENSOR_NAMES:
+            raise ScenarioError(f"{where} sensor = {raw['sensor']!r}; one of "
+                                f"{', '.join(SENSOR_NAMES)}")
+        values["sensor"] = raw["sensor"]
+    if "speed_m_s" in needed:
+        values["speed_m_s"] = _number(f"{where} speed_m_s", raw["speed_m_s"], -30.0, 40.0, "m/s")
+    return VehicleFault(kind, **values)
+
+
 def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") -> Scenario:
     """Validates a parsed scenario; `signals` are the names checks may refer to."""
     top = ["name", "description", "duration_s", "seed", "vehicle", "initial", "controller",
-           "simulation", "actions", "checks"]
+           "simulation", "actions", "checks", "faults"]
     _only("scenario", data, top)
     duration = _number("duration_s", data.get("duration_s", 0.0), 1e-3, 1e7, "s")
     seed = data.get("seed", 0)
@@ -198,14 +257,17 @@ def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") 
                      dt, duration, "s")
     raw_actions = data.get("actions", [])
     raw_checks = data.get("checks", [])
-    if not isinstance(raw_actions, list) or not isinstance(raw_checks, list):
-        raise ScenarioError("actions and checks must be arrays of tables ([[actions]], [[checks]])")
+    raw_faults = data.get("faults", [])
+    if not all(isinstance(r, list) for r in (raw_actions, raw_checks, raw_faults)):
+        raise ScenarioError("actions, checks and faults must be arrays of tables ([[actions]], "
+                            "[[checks]], [[faults]])")
+    faults = tuple(_fault(i, f, duration) for i, f in enumerate(raw_faults))
     actions = tuple(sorted((_action(i, a, duration) for i, a in enumerate(raw_actions)),
                            key=lambda a: a.t_s))
     checks = tuple(_check(i, c, duration, signals) for i, c in enumerate(raw_checks))
-    return Scenario(str(data.get("name", "scenario")), str(data.get("description", "")),
+    return Scenario(_name(data.get("name", "scenario")), str(data.get("description", "")),
                     duration, seed, params, beta, rate, gains, dt, record, actions, checks,
-                    source_text)
+                    faults, source_text)
 
 
 def load_scenario(path: str | Path, signals) -> Scenario:

@@ -74,15 +74,17 @@ def _write_trim(path: str, start) -> None:
         "x": start.x.tolist()}) + "\n")
 
 
-def _initial(args) -> tuple[VehicleParams, float]:
+def _initial(args) -> tuple[VehicleParams, float, tuple]:
+    """Parameters, trim pitch and vehicle faults."""
     if args.scenario:
         from gcs_tools.offline import SIGNALS  # the scenario format lives with the runner
         from gcs_tools.scenario import load_scenario
 
         scenario = load_scenario(args.scenario, SIGNALS)
-        return scenario.params, args.beta if args.beta is not None else scenario.beta_ref_deg
+        beta = args.beta if args.beta is not None else scenario.beta_ref_deg
+        return scenario.params, beta, scenario.faults
     params = load_params(args.params) if args.params else VehicleParams()
-    return params, args.beta if args.beta is not None else 4.5
+    return params, args.beta if args.beta is not None else 4.5, ()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -92,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ParameterError(f"--instance {args.instance}: must be in [0, 100]")
         if not 0.1 <= args.dt_ms <= 20.0:
             raise ParameterError(f"--dt-ms {args.dt_ms}: must be in [0.1, 20]")
-        params, beta = _initial(args)
+        params, beta, faults = _initial(args)
         start = trim(params, beta)
         options = SitlOptions(speed=args.speed, seed=args.seed, dt_s=args.dt_ms / 1000.0,
                               hil_port=instance_port(HIL_PORT, args.instance, args.hil_port),
@@ -100,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
                                                        args.truth_port),
                               free_run=args.free_run,
                               lockstep_timeout_s=args.lockstep_timeout,
-                              duration_s=args.duration)
+                              duration_s=args.duration, faults=faults)
         sitl = Sitl(params, start.x, options, brakes_nm=start.brakes_nm)
     except (ParameterError, TrimError, PortInUseError, ValueError) as err:
         print(f"autogyro-sitl: error: {err}", file=sys.stderr)

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from . import vehicle_faults
 from .hil import decode_controls, hil_gps, hil_sensor, instruments, state_quaternion
 from .link import LOOPBACK, MavlinkEndpoint, mavlink
 from .model.model import DivergenceError, Model, StepResult
@@ -65,6 +66,7 @@ class SitlOptions:
     lockstep_timeout_s: float = 1.0
     free_run: bool = False
     duration_s: float | None = None
+    faults: tuple = ()  # vehicle_faults.VehicleFault, from the scenario
 
 
 
@@ -139,6 +141,7 @@ class Sitl:
         self._next_hil_heartbeat = 0.0
         self._next_quaternion = 0.0
         self._next_instruments = 0.0
+        self._frozen: dict = {}  # stuck sensors' readings at onset
         self._heard_controls = False
         self._lockstep_started = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
@@ -162,8 +165,14 @@ class Sitl:
             if opts.duration_s is not None and t >= opts.duration_s - 1e-9:
                 break
             time_usec = int(round(t * 1e6))
-            frame, self.sensor_state = self.suite.step(self.truth, self.k, self.rng,
-                                                       self.sensor_state)
+            faults = opts.faults
+            frame, self.sensor_state = self.suite.step(
+                self.truth, self.k, self.rng, self.sensor_state,
+                gps_outage=vehicle_faults.gps_outage(faults, t))
+            if faults:
+                frame, self._frozen = vehicle_faults.sensor_frame(faults, t, frame, self._frozen)
+                for event in vehicle_faults.onsets(faults, t - dt, t):
+                    self._statustext(f"SITL: {event}"[:50], mavlink.MAV_SEVERITY_WARNING)
             packets = self._sensor_packets(time_usec, frame)
             self._send_to_fc(packets)
             self.stream.publish(self.truth)
@@ -175,15 +184,18 @@ class Sitl:
             if self.lockstep != was_lockstep or not pacer.started:
                 pacer.restart(t)
             pacer.wait_until(t + dt, dt)
-            self.wind = self.wind_field.step(*self.stream.wind)
+            speed, direction = self.stream.wind
+            self.wind = self.wind_field.step(speed + vehicle_faults.gust_speed(faults, t),
+                                             direction)
+            applied = vehicle_faults.brakes(faults, t, self.u) if faults else self.u
             try:
-                step = self.model.advance(self.x, t, dt, 1, self.u, self.wind)
+                step = self.model.advance(self.x, t, dt, 1, applied, self.wind)
             except DivergenceError as err:
                 self.stats.diverged = str(err)
                 self._statustext(f"SITL: {err}"[:50], mavlink.MAV_SEVERITY_CRITICAL)
                 break
             self.x = step.x
-            self.truth = truth_from_step(step, self.wind, self.u)
+            self.truth = truth_from_step(step, self.wind, applied)
             self.k += 1
             if self.lockstep:
                 self.stats.lockstep_steps += 1

@@ -33,7 +33,7 @@ def test_smoke_run_passes_and_writes_everything(smoke):
     for name in ("timeseries.npz", "summary.json", "attitude_control.png", "rotor_states.png",
                  "scenario.toml"):
         assert (out / name).stat().st_size > 100, name
-    assert proc.stdout.count("PASS") == 3
+    assert proc.stdout.count("PASS") == 4 and "FAIL" not in proc.stdout  # every smoke check
 
 
 def test_summary_has_every_key_and_the_trends(smoke):
