@@ -128,9 +128,12 @@ def main(argv=None) -> int:
              "dropped_statustexts": fc.face.dropped_statustexts,
              "sensor_losses": fc.sensor_losses, "estimator_restarts": fc.estimator_restarts,
              "sensor_faults_detected": fc.health.faults_seen}
-    print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
-    if args.stats:
+    if args.stats:  # first: the console may be gone (a killed parent's pipe)
         Path(args.stats).write_text(json.dumps(stats) + "\n")
+    try:
+        print(f"autogyro-fc: stopped at t = {fc.sim_time_s:.2f} s", file=sys.stderr)
+    except BrokenPipeError:
+        pass
     return 0
 
 

@@ -117,9 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         stats = sitl.run()
     finally:
         sitl.close()
-    report(stats)
-    if args.stats:
+    if args.stats:  # first: the console may be gone (a killed parent's pipe)
         Path(args.stats).write_text(stats_json(stats) + "\n")
+    try:
+        report(stats)
+    except BrokenPipeError:
+        pass
     return 3 if stats.diverged else 0
 
 

@@ -26,3 +26,34 @@ def free_model(params):
 @pytest.fixture()
 def rng():
     return np.random.default_rng(20261214)
+
+
+# --- the reliability table (tests/reliability.py) -------------------------------------------
+from tests.reliability import Recorder  # noqa: E402
+
+_RECORDER = Recorder()
+
+
+def pytest_addoption(parser):
+    parser.addoption("--reliability-report", metavar="FILE",
+                     help="write the reliability table of the fault tests to FILE")
+
+
+@pytest.fixture()
+def reliability(request):
+    """record(fault, injection, count, held): one row of docs/reliability.md."""
+    return lambda *args: _RECORDER.record(request, *args)
+
+
+def pytest_runtest_logreport(report):
+    if report.when == "call" or (report.when == "setup" and report.failed):
+        previous = _RECORDER.outcomes.get(report.nodeid, True)
+        _RECORDER.outcomes[report.nodeid] = previous and report.passed
+
+
+def pytest_sessionfinish(session):
+    path = session.config.getoption("--reliability-report")
+    if path and _RECORDER.rows:
+        from pathlib import Path
+
+        Path(path).write_text(_RECORDER.markdown())

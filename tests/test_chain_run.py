@@ -127,7 +127,8 @@ def test_log_info_command_and_a_missing_file(chain_run, tmp_path):
     assert "Traceback" not in missing.stderr
 
 
-def test_sigkill_of_the_runner_leaves_a_recoverable_log(tmp_path):
+@pytest.mark.reliability
+def test_sigkill_of_the_runner_leaves_a_recoverable_log(tmp_path, reliability):
     proc = _runner("scenarios/smoke.toml", "--out", str(tmp_path))
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline:  # non-tty progress: a line every tenth of the run
@@ -151,6 +152,9 @@ def test_sigkill_of_the_runner_leaves_a_recoverable_log(tmp_path):
     sitl_end = json.loads((tmp_path / "sitl_stats.json").read_text())["sim_time_s"]
     assert sitl_end >= killed_at
     assert info.end_ns * 1e-9 >= sitl_end - 1.0  # at most the last second lost
+    reliability("scenario runner killed", "SIGKILL of `autogyro run` mid-run", 1,
+                f"children followed it; `autogyro log recover` kept {result.messages} messages "
+                f"up to t = {info.end_ns * 1e-9:.2f} s of {sitl_end:.2f} s simulated")
 
 
 def _wait_for_children_to_go(out: Path, timeout_s: float = 15.0) -> None:

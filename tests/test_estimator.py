@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from flight_controller.attitude import AttitudeGains, control, initial_integrators
 from flight_controller.estimator import NavigationEkf
@@ -124,3 +125,21 @@ def test_analytic_predict_jacobian_matches_finite_differences():
     numeric = np.column_stack([(step(x0 + e * 1e-6) - step(x0 - e * 1e-6)) / 2e-6
                                for e in np.eye(est.N_STATES)])
     np.testing.assert_allclose(f_ft, numeric @ numeric.T, atol=1e-7)
+
+
+NEES_SEEDS = range(100, 106)
+NEES_TIMES_S = (30.0, 45.0, 60.0)  # 15 s apart: far beyond the errors' correlation time
+
+
+def test_nees_within_its_chi_square_bounds():
+    """Monte Carlo consistency: the attitude NEES at fixed times over independent seeds.
+    For a consistent filter their mean is chi-square with 3 n degrees of freedom over n; the
+    test takes the two-sided 99 % interval. (Measured: mean 4.15 of n = 18, interval
+    [1.72, 4.72]: consistent, a little overconfident, from the accelerometer-bias floor.)"""
+    samples = []
+    for seed in NEES_SEEDS:
+        nees = fly(NEES_TIMES_S[-1], seed=seed)[1]
+        samples += [nees[int(round((t - SETTLE_S) / DT)) - 2] for t in NEES_TIMES_S]
+    n = len(samples)
+    low, high = chi2.ppf(0.005, 3 * n) / n, chi2.ppf(0.995, 3 * n) / n
+    assert low < np.mean(samples) < high, (np.mean(samples), low, high)

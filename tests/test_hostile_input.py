@@ -93,9 +93,19 @@ def test_settings_and_flight_unchanged(attacked):
     assert np.all(np.isfinite(sitl["final_state"]))
 
 
-def test_rejections_are_counted(attacked):
+@pytest.mark.reliability
+def test_rejections_are_counted(attacked, reliability):
     sitl, fc = attacked["sitl"], attacked["fc"]
     assert sitl["bad_frames"] > 100 and sitl["foreign_frames"] > 100
     assert sitl["rejected_param_sets"] > 10
     assert fc["hil_bad_frames"] > 100 and fc["hil_foreign_frames"] > 100
     assert fc["station_bad_frames"] > 100
+    kinds = ", ".join(f"{k} {v}" for k, v in attacked["kinds"].items())
+    reliability("malformed and hostile MAVLink",
+                f"seeded stream to all 4 listening ports, {RATE_PER_S}/s for "
+                f"{attacked['attack_s']:.1f} s ({kinds})", sum(attacked["sent"].values()),
+                f"no crash; lockstep losses {sitl['lockstep_losses']}; control p99 "
+                f"{fc['control_period_p99_ms']:.1f} ms; gains and beta_r unchanged; counted: "
+                f"SITL {sitl['bad_frames']} bad, {sitl['foreign_frames']} foreign, "
+                f"{sitl['rejected_param_sets']} PARAM_SETs refused; FC {fc['hil_bad_frames']} "
+                f"+ {fc['station_bad_frames']} bad, {fc['hil_foreign_frames']} foreign")

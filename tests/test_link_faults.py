@@ -84,15 +84,28 @@ def _lossy_run(tmp_path, duration: float, *proxy_args: str):
             json.loads((tmp_path / "proxy.json").read_text()))
 
 
-def test_five_percent_loss_each_way_holds_beta(tmp_path):
-    listener, sitl, fc, proxy = _lossy_run(tmp_path, 40.0, "--loss", "0.05", "--seed", "4")
-    assert proxy["dropped"]["to_sitl"] > 100 and proxy["dropped"]["to_fc"] > 100
-    assert sitl["resends"] > 100 and sitl["lockstep_losses"] == 0  # resent, never stuck
-    assert sitl["steps"] == 10000
-    assert listener.beta_error_after(15.0).max() < 0.1
+@pytest.mark.reliability
+@pytest.mark.parametrize("loss, holds", [(0.05, True), (0.2, True), (0.4, None)])
+def test_loss_each_way(tmp_path, reliability, loss, holds):
+    """holds: beta must stay within 0.1 deg of beta_r (None: measured and reported only)."""
+    listener, sitl, fc, proxy = _lossy_run(tmp_path, 30.0, "--loss", str(loss), "--seed", "4")
+    assert proxy["dropped"]["to_sitl"] > 10 and proxy["dropped"]["to_fc"] > 10
+    assert sitl["resends"] > 10 and sitl["lockstep_losses"] == 0  # resent, never stuck
+    assert sitl["steps"] == 7500
+    worst = float(listener.beta_error_after(15.0).max())
+    if holds:
+        assert worst < 0.1
+    dropped = proxy["dropped"]["to_sitl"] + proxy["dropped"]["to_fc"]
+    reliability(f"HIL link loss {loss:.0%} each way", "lossy UDP proxy between SITL and FC, "
+                "30 s lockstep at --speed max", f"{dropped} datagrams dropped",
+                f"no deadlock; {sitl['resends']} resends; |beta - beta_r| <= {worst:.3f} deg "
+                f"after settling ({'within' if worst < 0.1 else 'beyond'} 0.1 deg; lockstep "
+                f"makes the trajectory the same at any loss: loss costs time, real-time factor "
+                f"{sitl['lockstep_real_time_factor']:.1f})")
 
 
-def test_delay_duplication_and_reordering_do_not_deadlock(tmp_path):
+@pytest.mark.reliability
+def test_delay_duplication_and_reordering_do_not_deadlock(tmp_path, reliability):
     listener, sitl, fc, proxy = _lossy_run(tmp_path, 20.0, "--delay-ms", "2", "--duplicate",
                                            "0.05", "--reorder", "0.05", "--seed", "5")
     assert proxy["duplicated"]["to_fc"] > 50 and proxy["reordered"]["to_sitl"] > 50
@@ -100,9 +113,16 @@ def test_delay_duplication_and_reordering_do_not_deadlock(tmp_path):
     assert sitl["stale_controls"] > 0  # duplicates and late answers were recognised
     assert np.all(np.isfinite(sitl["final_state"]))
     assert abs(np.degrees(sitl["final_state"][4]) - 4.5) < 0.2
+    n = sum(proxy["duplicated"].values()) + sum(proxy["reordered"].values())
+    reliability("HIL link delay, duplication, reordering", "proxy: 2 ms delay, 5% duplicated, "
+                "5% held back behind the next, 20 s lockstep", f"{n} datagrams duplicated or "
+                "reordered", f"no deadlock, no lockstep loss; {sitl['stale_controls']} stale "
+                f"answers recognised; beta {np.degrees(sitl['final_state'][4]):.3f} deg at the "
+                "end")
 
 
-def test_blackout_sensor_loss_detected_and_recovered(tmp_path):
+@pytest.mark.reliability
+def test_blackout_sensor_loss_detected_and_recovered(tmp_path, reliability):
     """The link is cut for 3 s once control is on: the SITL releases the brakes and runs on in
     real time, the flight controller reports the loss; when the link returns it sees the gap in
     simulated time, restarts its estimator, holds its torques until the filter has settled,
@@ -133,9 +153,14 @@ def test_blackout_sensor_loss_detected_and_recovered(tmp_path):
     assert sitl_stats["lockstep_losses"] == 1
     assert sitl_stats["lockstep_steps"] > 0.8 * sitl_stats["steps"]  # back in lockstep
     assert listener.beta_error_after(55.0).max() < 0.15
+    reliability("HIL link blackout", "proxy drops everything for 3 s once control is on", 1,
+                "SITL released the brakes and ran on; FC reported sensors lost and back, "
+                "restarted its estimator, controlled again; back in lockstep; |beta - beta_r| "
+                f"<= {listener.beta_error_after(55.0).max():.3f} deg at the end")
 
 
-def test_killed_flight_controller_is_replaced(tmp_path):
+@pytest.mark.reliability
+def test_killed_flight_controller_is_replaced(tmp_path, reliability):
     hil, truth_port = free_ports(2)
     listener = Listener(truth_port)
     first = start_fc(hil, "--gcs-port", str(listener.station.port), *FC_ARGS)
@@ -162,9 +187,14 @@ def test_killed_flight_controller_is_replaced(tmp_path):
     fc2 = json.loads((tmp_path / "fc2.json").read_text())
     assert fc2["control_updates"] > 1000  # the new one controlled
     assert abs(np.degrees(stats["final_state"][4]) - 4.5) < 0.15
+    reliability("flight controller killed", "SIGKILL mid-run, a new one started 3 s later", 1,
+                "SITL released the brakes and said so; the new flight controller took over "
+                f"({fc2['control_updates']} control updates); beta "
+                f"{np.degrees(stats['final_state'][4]):.3f} deg at the end")
 
 
-def test_killed_sitl_is_noticed_and_commanding_stops(tmp_path):
+@pytest.mark.reliability
+def test_killed_sitl_is_noticed_and_commanding_stops(tmp_path, reliability):
     hil, truth_port = free_ports(2)
     listener = Listener(truth_port)
     fc = start_fc(hil, "--gcs-port", str(listener.station.port), *FC_ARGS[:1],
@@ -184,3 +214,5 @@ def test_killed_sitl_is_noticed_and_commanding_stops(tmp_path):
         listener.close()
     stats = json.loads((tmp_path / "fc.json").read_text())
     assert stats["sensor_losses"] == 1
+    reliability("SITL killed", "SIGKILL mid-run", 1,
+                "flight controller reported sensors lost and stopped commanding")

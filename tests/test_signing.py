@@ -61,7 +61,8 @@ def _kp(station) -> float | None:
     return None if reply is None else reply.param_value
 
 
-def test_signed_link_refuses_the_unsigned_the_wrong_and_the_replayed(tmp_path):
+@pytest.mark.reliability
+def test_signed_link_refuses_the_unsigned_the_wrong_and_the_replayed(tmp_path, reliability):
     key_file = tmp_path / "gcs.key"
     key_file.write_text(PASSPHRASE)
     key = signing.load_key(key_file)
@@ -94,3 +95,7 @@ def test_signed_link_refuses_the_unsigned_the_wrong_and_the_replayed(tmp_path):
     result = json.loads(stats.read_text())
     assert result["station_signature_refusals"] >= 4
     assert result["parameters"]["KP_BETA"] == 75.0
+    reliability("unsigned, wrongly signed, replayed commands (signing on)",
+                "PARAM_SET unsigned, with a wrong key, a replayed signed frame; unsigned ARM",
+                4, f"none applied, no ACK; vehicle still armed; "
+                   f"{result['station_signature_refusals']} refusals counted")

@@ -92,7 +92,8 @@ def _scenario(tmp_path, name, fault: str, checks: str) -> Path:
     return path
 
 
-def test_gust_past_the_envelope_crashes_with_the_reason(tmp_path):
+@pytest.mark.reliability
+def test_gust_past_the_envelope_crashes_with_the_reason(tmp_path, reliability):
     path = _scenario(tmp_path, "gust", 't_s = 10\nkind = "gust"\nspeed_m_s = 30',
                      'signal = "beta_error_deg"\nstat = "max_abs"\nmax = 0.5')
     summary = _run(path, tmp_path / "out", "--offline")
@@ -100,18 +101,25 @@ def test_gust_past_the_envelope_crashes_with_the_reason(tmp_path):
     assert "flap" in summary["outcome"] or "rotor" in summary["outcome"]
     series = np.load(tmp_path / "out" / "timeseries.npz")
     assert np.all(np.isfinite(series["beta_deg"]))  # up to the last healthy state
+    reliability("gust past the envelope", "scenario fault: +30 m/s at 10 s (offline)", 1,
+                f"outcome {summary['outcome']}; no NaN in the series")
 
 
-def test_a_brake_stuck_on_degrades_and_says_so(tmp_path):
+@pytest.mark.reliability
+def test_a_brake_stuck_on_degrades_and_says_so(tmp_path, reliability):
     path = _scenario(tmp_path, "stuck", 't_s = 10\nkind = "brake_stuck"\nrotor = "B"\n'
                      'torque_nm = -1.0', 'signal = "beta_error_deg"\nstat = "mean_abs"\n'
                      'from_s = 40\nmax = 0.05')
     summary = _run(path, tmp_path / "out", "--offline")
     assert summary["outcome"] == "degraded" and summary["diverged"] is None
     assert summary["checks"][0]["value"] > 1.0  # beta pulled far from beta_r, and reported
+    reliability("brake stuck fully on", "scenario fault: brake B at -1 Nm from 10 s (offline)",
+                1, f"outcome {summary['outcome']}: mean |beta - beta_r| "
+                   f"{summary['checks'][0]['value']:.2f} deg, no divergence")
 
 
-def test_shipped_faults_scenario_through_the_chain(tmp_path):
+@pytest.mark.reliability
+def test_shipped_faults_scenario_through_the_chain(tmp_path, reliability):
     summary = _run(ROOT / "scenarios" / "faults.toml", tmp_path)
     assert summary["outcome"] == "controlled", summary["checks"]
     texts = " | ".join(summary["chain"]["statustexts"])
@@ -120,3 +128,8 @@ def test_shipped_faults_scenario_through_the_chain(tmp_path):
     assert fc["estimator_restarts"] == 1  # after the IMU came back
     for said in ("FC: magnetometer back", "FC: imu back", "brake D stuck"):
         assert said in texts, texts
+    checks = "; ".join(f"{c['name']}: {c['value']:.3g}" for c in summary["checks"])
+    reliability("brake dead, GPS outage, magnetometer stuck, IMU out, brake stuck",
+                "scenarios/faults.toml through the chain (one after another)", 5,
+                f"outcome {summary['outcome']}; FC detected {fc['sensor_faults_detected']} "
+                f"sensor faults, restarted its estimator once; {checks}")
