@@ -43,6 +43,10 @@ class TrimError(ValueError):
     """No trim exists at the requested condition; the message says which quantity fails."""
 
 
+class SpinUpError(TrimError):
+    """The rotors did not settle into periodic autorotation within MAX_SPIN_UP_S."""
+
+
 @dataclass(frozen=True)
 class Trim:
     """A near-equilibrium state and what the trim found on the way."""
@@ -87,7 +91,7 @@ def _spin_up(held: Model, x, u, wind_vec, dt):
         t += SPIN_UP_CHUNK_S
         if np.abs(layout.rotor_speeds(x) - before).max() < STEADY_ROTOR_SPEED_RAD_S:
             return x, t
-    raise TrimError(f"rotors did not settle within {MAX_SPIN_UP_S:.0f} s (rotor speeds "
+    raise SpinUpError(f"rotors did not settle within {MAX_SPIN_UP_S:.0f} s (rotor speeds "
                     f"{np.round(layout.rotor_speeds(x), 3)} rad/s)")
 
 
@@ -102,14 +106,18 @@ def _frame_residual(free_model: Model, held: Model, x, u, wind_vec) -> np.ndarra
 
 
 def _revolution_average(free_model: Model, held: Model, x, u, wind_vec, dt):
-    """Mean frame residual over two revolutions of rotor A; returns (mean, state after)."""
+    """Mean frame residual and mean model outputs over two revolutions of rotor A;
+    returns (mean residual, state after, mean outputs)."""
     omega = abs(x[layout.N_Q + layout.PSI[0]])
     n = max(8, int(round(2.0 * 2.0 * math.pi / (omega * dt))))
     total = np.zeros(layout.N_FRAME)
+    out_total = 0.0
     for k in range(n):
         total += _frame_residual(free_model, held, x, u, wind_vec)
-        x = held.advance(x, k * dt, dt, 1, u, wind_vec).x
-    return total / n, x
+        step = held.advance(x, k * dt, dt, 1, u, wind_vec)
+        x = step.x
+        out_total = out_total + step.outputs
+    return total / n, x, out_total / n
 
 
 def _brakes(u_pitch: float, u_lateral: float) -> np.ndarray:
@@ -117,10 +125,11 @@ def _brakes(u_pitch: float, u_lateral: float) -> np.ndarray:
 
 
 def _trim_brakes(free_model, held, x, wind_vec, dt, limits):
-    """Newton on (pitch, yaw) moments over (u_1, u_3 = u_4); returns (u, residual, x)."""
+    """Newton on (pitch, yaw) moments over (u_1, u_3 = u_4); returns (u, residual, x, mean
+    outputs over the last averaging revolutions)."""
     u = np.zeros(2)
     x, _ = _spin_up(held, x, _brakes(*u), wind_vec, dt)
-    residual, x = _revolution_average(free_model, held, x, _brakes(*u), wind_vec, dt)
+    residual, x, outputs = _revolution_average(free_model, held, x, _brakes(*u), wind_vec, dt)
     for _ in range(MAX_BRAKE_ITERATIONS):
         moments = residual[[layout.BETA, layout.CHI]]
         if np.all(np.abs(moments) < BRAKE_MOMENT_TOLERANCE_NM):
@@ -130,18 +139,34 @@ def _trim_brakes(free_model, held, x, wind_vec, dt, limits):
             du = np.zeros(2)
             du[j] = -BRAKE_PROBE_NM
             xp, _ = _spin_up(held, x, _brakes(*(u + du)), wind_vec, dt)
-            probe, _ = _revolution_average(free_model, held, xp, _brakes(*(u + du)), wind_vec, dt)
+            probe, _, _ = _revolution_average(free_model, held, xp, _brakes(*(u + du)),
+                                              wind_vec, dt)
             jac[:, j] = (probe[[layout.BETA, layout.CHI]] - moments) / du[j]
         u = np.clip(u - np.linalg.solve(jac, moments), *limits)
         x, _ = _spin_up(held, x, _brakes(*u), wind_vec, dt)
-        residual, x = _revolution_average(free_model, held, x, _brakes(*u), wind_vec, dt)
-    return _brakes(*u), residual, x
+        residual, x, outputs = _revolution_average(free_model, held, x, _brakes(*u), wind_vec,
+                                                   dt)
+    return _brakes(*u), residual, x, outputs
 
 
-def trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
-         brake_limits_nm: tuple[float, float] = (-1.0, 0.0)) -> Trim:
-    """Near-equilibrium 52-state at pitch beta_deg in the parameters' wind and tether."""
-    env, teth = params.environment, params.tether
+@dataclass(frozen=True)
+class RotorBalance:
+    """Step 1 and 2 of the trim: the held frame with periodic rotors and balanced brakes."""
+
+    x: np.ndarray  # (52,) held-frame state at the end of the averaging revolutions
+    brakes_nm: np.ndarray  # (4,)
+    mean_force_n: np.ndarray  # (3,) revolution-averaged force on the vehicle but the tether
+    mean_moment_nm: np.ndarray  # (3,) revolution-averaged residual on (xi, beta, chi)
+    mean_outputs: np.ndarray  # (N_OUT,) model outputs averaged over the same revolutions
+    spin_up_s: float
+
+
+def balance_rotors(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
+                   brake_limits_nm: tuple[float, float] = (-1.0, 0.0)) -> RotorBalance:
+    """Rotors to periodic autorotation at pitch beta_deg, brakes balancing pitch and yaw.
+
+    Nothing here depends on the tether or on where the vehicle is (uniform wind)."""
+    env = params.environment
     wind = env.wind_speed_m_per_s
     if wind <= 0.0:
         raise TrimError(f"wind_speed_m_per_s = {wind}: an autogyro needs wind to fly (> 0)")
@@ -153,20 +178,44 @@ def trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
     free_model = Model(params, tether=False)
     x0 = _held_rotor_state(params, math.radians(beta_deg), heading, wind)
     x, spin_up_s = _spin_up(held, x0, np.zeros(layout.N_ROTORS), wind_vec, dt)
-    brakes, residual, x = _trim_brakes(free_model, held, x, wind_vec, dt, brake_limits_nm)
-    force = residual[:3]
-    along = force[0] * math.cos(heading) + force[1] * math.sin(heading)
-    vertical = force[2]
+    brakes, residual, x, outputs = _trim_brakes(free_model, held, x, wind_vec, dt,
+                                                brake_limits_nm)
+    return RotorBalance(x, brakes, residual[:3], residual[3:], outputs, spin_up_s)
+
+
+def tether_position(params: VehicleParams, force_n) -> tuple[float, float]:
+    """(l_p, z_c) where the elastic catenary pulls on C with the opposite of force_n (3,).
+
+    Raises TrimError when the force cannot lift the vehicle, TetherError when no catenary fits."""
+    env, teth = params.environment, params.tether
+    heading = math.radians(env.wind_direction_deg)
+    along = force_n[0] * math.cos(heading) + force_n[1] * math.sin(heading)
+    vertical = force_n[2]
     if vertical <= 0.0:
-        raise TrimError(f"beta = {beta_deg} deg, wind = {wind} m/s: the rotors cannot lift the "
+        raise TrimError(f"wind = {env.wind_speed_m_per_s} m/s: the rotors cannot lift the "
                         f"vehicle (net lift {vertical:.1f} N, weight {_total_weight(params):.1f} N)")
     w = teth.linear_density_kg_per_m * env.gravity_m_per_s2
     code = SUSPENDED if vertical >= w * teth.length_m else TOUCHDOWN
     l_p, z_c = catenary_geometry(along, vertical, teth.length_m, w, teth.axial_stiffness_n, code)
     solve_catenary(l_p, z_c, teth.length_m, w, teth.axial_stiffness_n)  # raises if impossible
-    x = x.copy()
+    return l_p, z_c
+
+
+def trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
+         brake_limits_nm: tuple[float, float] = (-1.0, 0.0)) -> Trim:
+    """Near-equilibrium 52-state at pitch beta_deg in the parameters' wind and tether."""
+    balance = balance_rotors(params, beta_deg, dt=dt, brake_limits_nm=brake_limits_nm)
+    heading = math.radians(params.environment.wind_direction_deg)
+    force = balance.mean_force_n
+    try:
+        l_p, z_c = tether_position(params, force)
+    except TrimError as err:
+        raise TrimError(f"beta = {beta_deg} deg, {err}") from None
+    x = balance.x.copy()
     x[layout.X_C], x[layout.Y_C], x[layout.Z_C] = l_p * math.cos(heading), \
         l_p * math.sin(heading), z_c
     x[layout.N_Q: layout.N_Q + layout.N_FRAME] = 0.0
-    return Trim(x, beta_deg, wind, layout.rotor_speeds(x), brakes, force, residual[3:], along,
-                vertical, spin_up_s)
+    along = force[0] * math.cos(heading) + force[1] * math.sin(heading)
+    return Trim(x, beta_deg, params.environment.wind_speed_m_per_s, layout.rotor_speeds(x),
+                balance.brakes_nm, force, balance.mean_moment_nm, along, force[2],
+                balance.spin_up_s)
