@@ -33,10 +33,11 @@ from .packing import wind_vector
 
 SPIN_UP_CHUNK_S = 10.0
 MAX_SPIN_UP_S = 600.0
-STEADY_ROTOR_SPEED_RAD_S = 1e-3  # change over one chunk that counts as steady
-MAX_BRAKE_ITERATIONS = 6
-BRAKE_MOMENT_TOLERANCE_NM = 0.05
+STEADY_ROTOR_SPEED_RAD_S = 5e-4  # change over one chunk that counts as steady
+MAX_BRAKE_ITERATIONS = 8
+BRAKE_MOMENT_TOLERANCE_NM = 0.01
 BRAKE_PROBE_NM = 0.05
+AVERAGED_REVOLUTIONS = 4
 
 
 class TrimError(ValueError):
@@ -106,18 +107,25 @@ def _frame_residual(free_model: Model, held: Model, x, u, wind_vec) -> np.ndarra
 
 
 def _revolution_average(free_model: Model, held: Model, x, u, wind_vec, dt):
-    """Mean frame residual and mean model outputs over two revolutions of rotor A;
-    returns (mean residual, state after, mean outputs)."""
+    """Hann-weighted mean frame residual and model outputs over AVERAGED_REVOLUTIONS of rotor
+    A; returns (mean residual, state after, mean outputs).
+
+    The rotors turn at slightly different speeds, so no window is a whole number of
+    revolutions of all four; a plain mean then leaks their blade-passage harmonics (several
+    Nm in yaw) into the result as a slow beat of ~0.1 Nm. The Hann taper suppresses that
+    leakage by orders of magnitude and is exact for a constant."""
     omega = abs(x[layout.N_Q + layout.PSI[0]])
-    n = max(8, int(round(2.0 * 2.0 * math.pi / (omega * dt))))
+    n = max(16, int(round(AVERAGED_REVOLUTIONS * 2.0 * math.pi / (omega * dt))))
+    weights = np.sin(math.pi * (np.arange(n) + 0.5) / n) ** 2
+    weights /= weights.sum()
     total = np.zeros(layout.N_FRAME)
     out_total = 0.0
     for k in range(n):
-        total += _frame_residual(free_model, held, x, u, wind_vec)
+        total += weights[k] * _frame_residual(free_model, held, x, u, wind_vec)
         step = held.advance(x, k * dt, dt, 1, u, wind_vec)
         x = step.x
-        out_total = out_total + step.outputs
-    return total / n, x, out_total / n
+        out_total = out_total + weights[k] * step.outputs
+    return total, x, out_total
 
 
 def _brakes(u_pitch: float, u_lateral: float) -> np.ndarray:
