@@ -47,6 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "(paper, assumed or calibrated). With FILE, validates it first.")
     params_cli.add_arguments(params_parser)
     params_parser.set_defaults(run=params_cli.main)
+
+    from gcs_tools import equilibrium_commands  # equilibria, calibrate, validate
+    equilibrium_commands.register(sub)
     return parser
 
 

@@ -1,0 +1,36 @@
+"""The equilibrium subcommands of `autogyro`: equilibria, calibrate, validate."""
+
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    """Adds the three subcommands to the `autogyro` subparsers `sub`."""
+    from gcs_tools import calibrate_cli, equilibria_cli, validate_cli
+
+    commands = (
+        ("equilibria", equilibria_cli,
+         "sweep equilibria over beta, wind and tether length; CSV and the paper's figures",
+         "Finds the periodic steady state the attitude controller holds (beta = beta_r, "
+         "y_c = 0) at every (beta, V_w, l_t) of the grid and writes DIR/equilibria.csv (one row "
+         "per point, units in the header; points that do not converge carry their status and "
+         "reason instead of numbers), DIR/tether_profiles.csv and the figures "
+         "tether_profiles.png, equilibria_wind.png, equilibria_tether.png. VALUES is "
+         "START:STOP:STEP (STOP included) or a comma list. The defaults are the paper's three "
+         "equilibrium figures."),
+        ("calibrate", calibrate_cli,
+         "fit blade chord and collective pitch to the paper's tip-speed ratios",
+         "Searches chord (solidity 0.02-0.10) and collective pitch (0-8 deg) for the best "
+         "match to mu = 0.23, 0.21, 0.17 at beta = 4.5, 5, 7 deg (V_w = 10 m/s, l_t = 1000 m) "
+         "among blades that fly at every beta 4.5-9 deg with the tether clear of the ground: "
+         "coarse grid, trade-off frontier, Nelder-Mead, verification. About 10 minutes on "
+         "2 cores."),
+        ("validate", validate_cli,
+         "check MODEL.md §7's equilibrium trends and write the pass/fail report",
+         "Runs the default equilibrium sweep (or reads --csv) and writes a Markdown table, "
+         "one line per MODEL.md §7 trend with its criterion, its numbers and PASS/FAIL. "
+         "Exits 1 if a trend fails."),
+    )
+    for name, module, help_text, description in commands:
+        parser = sub.add_parser(name, help=help_text, description=description)
+        module.add_arguments(parser)
+        parser.set_defaults(run=module.main)
