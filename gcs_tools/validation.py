@@ -1,0 +1,213 @@
+"""MODEL.md §7's equilibrium trends, checked on sweep rows (gcs_tools.equilibria_table rows).
+
+Each check states its criterion and the numbers behind the verdict. Only converged points are
+used; a trend with too few converged points fails with that reason. Tolerances:
+"nearly unchanged" is a spread below 0.01 in mu and 2 % in tension; "near 7 deg" is within 1 deg;
+curve shapes ignore wiggles below FLAT_M (the rotor balance's own noise is ~0.01 m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+MU_TARGETS = ((4.5, 0.23), (5.0, 0.21), (7.0, 0.17))
+MU_GOAL = 0.01
+PEAK_BETA_DEG = 7.0
+PEAK_TOLERANCE_DEG = 1.0
+FLAT_M = 0.1
+MU_SPREAD = 0.01
+TENSION_SPREAD = 0.02
+ADMISSIBLE_BETAS = (4.5, 9.0)
+
+
+@dataclass(frozen=True)
+class TrendCheck:
+    line: str  # the MODEL.md §7 statement
+    criterion: str
+    numbers: str
+    passed: bool
+
+
+def _series(rows, key, wind, tether):
+    pts = sorted((r["beta_deg"], r[key]) for r in rows
+                 if r["wind_m_s"] == wind and r["tether_m"] == tether
+                 and r["status"] == "converged")
+    return np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+
+
+def _value(rows, key, beta, wind, tether):
+    for r in rows:
+        if (abs(r["beta_deg"] - beta) < 1e-9 and r["wind_m_s"] == wind and r["tether_m"] == tether
+                and r["status"] == "converged"):
+            return r[key]
+    return None
+
+
+def _single_peak(y, flat):
+    """(index of max, True if y rises to it and falls after it, ignoring steps below flat)."""
+    k = int(np.argmax(y))
+    rises = np.all(np.diff(y[: k + 1]) > -flat)
+    falls = np.all(np.diff(y[k:]) < flat)
+    return k, bool(rises and falls and 0 < k < len(y) - 1)
+
+
+def _common_betas(rows, key, pairs):
+    curves = [dict(zip(*_series(rows, key, w, t))) for w, t in pairs]
+    betas = sorted(set.intersection(*(set(c) for c in curves))) if curves else []
+    return betas, [[c[b] for b in betas] for c in curves]
+
+
+def _mu_targets(rows, wind, tether):
+    out = []
+    for beta, target in MU_TARGETS:
+        mu = _value(rows, "mu_mean", beta, wind, tether)
+        if mu is None:
+            out.append(TrendCheck(f"mu ~ {target} at beta = {beta:g} deg",
+                                  f"|mu - {target}| <= {MU_GOAL}", "point not converged", False))
+            continue
+        out.append(TrendCheck(f"mu ~ {target} at beta = {beta:g} deg",
+                              f"|mu - {target}| <= {MU_GOAL}",
+                              f"mu = {mu:.4f}, residual {mu - target:+.4f}",
+                              abs(mu - target) <= MU_GOAL))
+    return out
+
+
+def _mu_range(rows):
+    mus = [r[f"mu_{x}"] for r in rows if r["status"] == "converged" for x in "ABDE"]
+    if not mus:
+        return TrendCheck("0.1 < mu < 0.5 always", "every rotor at every converged point",
+                          "no converged point", False)
+    return TrendCheck("0.1 < mu < 0.5 always", "every rotor at every converged point",
+                      f"mu in [{min(mus):.4f}, {max(mus):.4f}] over {len(mus) // 4} points",
+                      0.1 < min(mus) and max(mus) < 0.5)
+
+
+def _admissible(rows, wind, tether):
+    inside = [r for r in rows if r["wind_m_s"] == wind and r["tether_m"] == tether
+              and ADMISSIBLE_BETAS[0] - 1e-9 <= r["beta_deg"] <= ADMISSIBLE_BETAS[1] + 1e-9]
+    bad = [r for r in inside if r["status"] != "converged" or r["lift_margin_n"] < 0.0]
+    margins = [r["lift_margin_n"] for r in inside if r["status"] == "converged"]
+    numbers = (f"{len(inside)} points, min lift margin {min(margins):.1f} N" if margins
+               else "no converged point")
+    if bad:
+        numbers += "; fails at beta " + ", ".join(f"{r['beta_deg']:g}" for r in bad)
+    return TrendCheck("the vehicle flies at every beta 4.5-9 deg with the tether clear of the "
+                      "ground (admissibility)",
+                      "converged and V - w l_t >= 0 at every sweep beta in [4.5, 9] deg",
+                      numbers, bool(inside) and not bad)
+
+
+def _peak(rows, wind, tether):
+    beta, z = _series(rows, "z_ce_m", wind, tether)
+    _, x = _series(rows, "x_ce_m", wind, tether)
+    _, mu = _series(rows, "mu_mean", wind, tether)
+    if len(beta) < 3:
+        return [TrendCheck("z_c rises with beta to a maximum, then falls", "", "too few points",
+                           False)]
+    k, shaped = _single_peak(z, FLAT_M)
+    kx, x_shaped = _single_peak(-x, FLAT_M)
+    return [
+        TrendCheck("z_c rises with beta to a maximum, then falls",
+                   f"single interior peak (steps < {FLAT_M} m ignored)",
+                   f"z_c {z[0]:.1f} m at {beta[0]:g} deg, max {z[k]:.1f} m at {beta[k]:g} deg, "
+                   f"{z[-1]:.1f} m at {beta[-1]:g} deg", shaped),
+        TrendCheck("the maximum is near beta = 7 deg",
+                   f"|beta_max - {PEAK_BETA_DEG:g}| <= {PEAK_TOLERANCE_DEG:g} deg",
+                   f"beta_max = {beta[k]:g} deg (z_c within 1 m of the max over "
+                   f"{beta[z > z[k] - 1.0].min():g}-{beta[z > z[k] - 1.0].max():g} deg)",
+                   abs(beta[k] - PEAK_BETA_DEG) <= PEAK_TOLERANCE_DEG),
+        TrendCheck("mu ~ 0.17 at the maximum", f"|mu(beta_max) - 0.17| <= {MU_GOAL}",
+                   f"mu = {mu[k]:.4f} at {beta[k]:g} deg", abs(mu[k] - 0.17) <= MU_GOAL),
+        TrendCheck("x_c mirrors z_c (falls, then rises)",
+                   "single interior minimum within 1 deg of z_c's maximum",
+                   f"min x_c {x[kx]:.1f} m at {beta[kx]:g} deg",
+                   x_shaped and abs(beta[kx] - beta[k]) <= 1.0 + 1e-9),
+    ]
+
+
+def _increasing_with(rows, key, pairs, label, what):
+    betas, curves = _common_betas(rows, key, pairs)
+    if not betas or len(curves) < 2:
+        return TrendCheck(f"{what}", "", "too few converged points", False)
+    c = np.array(curves)
+    steps = np.diff(c, axis=0)
+    k = np.unravel_index(np.argmin(steps), steps.shape)
+    return TrendCheck(what, f"at every common beta, {key} strictly increases with {label}",
+                      f"{len(betas)} betas; smallest increase {steps[k]:+.2f} "
+                      f"(beta {betas[k[1]]:g} deg)", bool(np.all(steps > 0.0)))
+
+
+def _peak_moves(rows, winds, tether):
+    located = []
+    for w in winds:
+        beta, z = _series(rows, "z_ce_m", w, tether)
+        if len(beta):
+            located.append((w, beta[int(np.argmax(z))]))
+    numbers = ", ".join(f"{b:g} deg at {w:g} m/s" for w, b in located)
+    peaks = [b for _, b in located]
+    ok = (len(peaks) == len(winds) >= 2 and all(np.diff(peaks) <= 0.0)
+          and peaks[-1] < peaks[0])
+    return TrendCheck("higher V_w moves the z_c maximum to a lower beta",
+                      "beta_max non-increasing with V_w, lower at the highest than the lowest",
+                      f"beta_max: {numbers}", ok)
+
+
+def _tension_rises_with_beta(rows, winds, tethers):
+    worst = None
+    for w in winds:
+        for t in tethers:
+            beta, tension = _series(rows, "tension_n", w, t)
+            if len(beta) > 1:
+                step = np.diff(tension).min()
+                if worst is None or step < worst[0]:
+                    worst = (step, w, t)
+    if worst is None:
+        return TrendCheck("tension rises with beta", "", "too few points", False)
+    return TrendCheck("tension rises with beta",
+                      "strictly increasing over beta on every (V_w, l_t) curve",
+                      f"smallest step {worst[0]:+.2f} N (V_w {worst[1]:g} m/s, "
+                      f"l_t {worst[2]:g} m)", worst[0] > 0.0)
+
+
+def _spread(rows, key, pairs, what, limit, relative):
+    betas, curves = _common_betas(rows, key, pairs)
+    if not betas:
+        return TrendCheck(what, "", "too few converged points", False)
+    c = np.array(curves)
+    spread = c.max(axis=0) - c.min(axis=0)
+    if relative:
+        spread = spread / np.abs(c).mean(axis=0)
+    k = int(np.argmax(spread))
+    unit = " (relative)" if relative else ""
+    return TrendCheck(what, f"spread{unit} at every common beta <= {limit:g}",
+                      f"largest spread {spread[k]:.4g}{unit} at beta {betas[k]:g} deg",
+                      bool(spread.max() <= limit))
+
+
+def check_trends(rows: list[dict], winds, tethers, wind0: float = 10.0,
+                 tether0: float = 1000.0) -> list[TrendCheck]:
+    """Every MODEL.md §7 equilibrium line on the sweep's rows."""
+    at_wind = [(w, tether0) for w in winds]
+    at_tether = [(wind0, t) for t in tethers]
+    checks = _mu_targets(rows, wind0, tether0)
+    checks.append(_mu_range(rows))
+    checks.append(_admissible(rows, wind0, tether0))
+    checks += _peak(rows, wind0, tether0)
+    checks.append(_increasing_with(rows, "z_ce_m", at_wind, "V_w",
+                                   "higher V_w: higher z_c at the same beta"))
+    checks.append(_peak_moves(rows, winds, tether0))
+    checks.append(_increasing_with(rows, "z_ce_m", at_tether, "l_t",
+                                   "longer l_t: the z_c curve shifts up"))
+    checks.append(_increasing_with(rows, "x_ce_m", at_tether, "l_t",
+                                   "longer l_t: the x_c curve shifts up"))
+    checks.append(_tension_rises_with_beta(rows, winds, tethers))
+    checks.append(_increasing_with(rows, "tension_n", at_wind, "V_w", "tension rises with V_w"))
+    checks.append(_spread(rows, "tension_n", at_tether, "tension nearly unchanged by l_t",
+                          TENSION_SPREAD, True))
+    checks.append(_spread(rows, "mu_mean", at_wind, "mu at a given beta nearly unchanged by V_w",
+                          MU_SPREAD, False))
+    checks.append(_spread(rows, "mu_mean", at_tether,
+                          "mu at a given beta nearly unchanged by l_t", MU_SPREAD, False))
+    return checks
