@@ -64,7 +64,7 @@ class Trim:
     spin_up_s: float
 
 
-def _total_weight(params: VehicleParams) -> float:
+def total_weight(params: VehicleParams) -> float:
     a, r = params.airframe, params.rotor
     mass = a.frame_mass_kg + layout.N_ROTORS * (a.hub_mass_kg
                                                  + layout.BLADES_PER_ROTOR * r.blade_mass_kg)
@@ -201,7 +201,7 @@ def tether_position(params: VehicleParams, force_n) -> tuple[float, float]:
     vertical = force_n[2]
     if vertical <= 0.0:
         raise TrimError(f"wind = {env.wind_speed_m_per_s} m/s: the rotors cannot lift the "
-                        f"vehicle (net lift {vertical:.1f} N, weight {_total_weight(params):.1f} N)")
+                        f"vehicle (net lift {vertical:.1f} N, weight {total_weight(params):.1f} N)")
     w = teth.linear_density_kg_per_m * env.gravity_m_per_s2
     code = SUSPENDED if vertical >= w * teth.length_m else TOUCHDOWN
     l_p, z_c = catenary_geometry(along, vertical, teth.length_m, w, teth.axial_stiffness_n, code)
