@@ -36,14 +36,18 @@ def map_figure(rows: list[dict], vary: str, values, fixed: dict, path: Path, tit
         for value in values:
             beta, y = _curve(rows, key, {vary: value, **fixed})
             if beta.size:
-                ax.plot(beta, y, marker=".", label=f"{label} = {value:g} {unit}")
+                line, = ax.plot(beta, y, marker=".", label=f"{label} = {value:g} {unit}")
+                down, y_down = _curve(rows, key, {vary: value, **fixed,
+                                                  "tether_regime": "touchdown"})
+                ax.plot(down, y_down, ls="none", marker="o", mfc="white",
+                        color=line.get_color())
         ax.set_ylabel(ylabel)
         ax.set_title(panel, fontsize=9, loc="left")
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("beta [deg]")
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(title + " (open markers: tether partly on the ground)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -71,7 +75,7 @@ def profile_figure(points: list[Equilibrium], betas, params, path: Path, title: 
     ax.set_xlim(left=0.0)
     ax.set_ylim(bottom=0.0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper right")
     ax.set_title(title + f"\n(this model only; frame drawn x{FRAME_SCALE:g})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -127,16 +127,28 @@ def _peak(rows, wind, tether):
     ]
 
 
-def _increasing_with(rows, key, pairs, label, what):
-    betas, curves = _common_betas(rows, key, pairs)
+def _increasing_with(rows, key, pairs, label, what, suspended_only=False):
+    """key strictly increasing along pairs at every beta they share. suspended_only: only
+    betas where the tether is clear of the ground at every pair (with tether on the ground the
+    extra length just lies there, so z_c cannot depend on l_t)."""
+    used = [r for r in rows if r["tether_regime"] == "suspended"] if suspended_only else rows
+    betas, curves = _common_betas(used, key, pairs)
     if not betas or len(curves) < 2:
         return TrendCheck(f"{what}", "", "too few converged points", False)
     c = np.array(curves)
     steps = np.diff(c, axis=0)
     k = np.unravel_index(np.argmin(steps), steps.shape)
-    return TrendCheck(what, f"at every common beta, {key} strictly increases with {label}",
-                      f"{len(betas)} betas; smallest increase {steps[k]:+.2f} "
-                      f"(beta {betas[k[1]]:g} deg)", bool(np.all(steps > 0.0)))
+    where = " with the tether clear of the ground at every length" if suspended_only else ""
+    numbers = (f"{len(betas)} betas; smallest increase {steps[k]:+.2f} "
+               f"(beta {betas[k[1]]:g} deg)")
+    if suspended_only:
+        all_betas, _ = _common_betas(rows, key, pairs)
+        left_out = [b for b in all_betas if b not in betas]
+        if left_out:
+            numbers += ("; tether on the ground at some length, left out: beta "
+                        + ", ".join(f"{b:g}" for b in left_out))
+    return TrendCheck(what, f"at every common beta{where}, {key} strictly increases with "
+                      f"{label}", numbers, bool(np.all(steps > 0.0)))
 
 
 def _peak_moves(rows, winds, tether):
@@ -199,7 +211,7 @@ def check_trends(rows: list[dict], winds, tethers, wind0: float = 10.0,
                                    "higher V_w: higher z_c at the same beta"))
     checks.append(_peak_moves(rows, winds, tether0))
     checks.append(_increasing_with(rows, "z_ce_m", at_tether, "l_t",
-                                   "longer l_t: the z_c curve shifts up"))
+                                   "longer l_t: the z_c curve shifts up", suspended_only=True))
     checks.append(_increasing_with(rows, "x_ce_m", at_tether, "l_t",
                                    "longer l_t: the x_c curve shifts up"))
     checks.append(_tension_rises_with_beta(rows, winds, tethers))
