@@ -33,7 +33,7 @@ def test_bench_prints_the_figures():
 
 def test_params_lists_provenance():
     out = _autogyro("params").stdout
-    assert re.search(r"rotor\s+chord_m\s+0.14\s+m\s+\[0.01, 1\]\s+calibrated", out)
+    assert re.search(r"rotor\s+chord_m\s+0.13\s+m\s+\[0.01, 1\]\s+calibrated", out)
     assert re.search(r"airframe\s+frame_mass_kg\s+27.2\s+kg", out)
 
 

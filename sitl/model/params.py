@@ -48,10 +48,14 @@ class RotorParams:
                                   "mass m_b of one blade, a uniform slender rod")
     tip_radius_m: float = parameter(3.048, "m", 0.1, 50.0, "paper",
                                  "rotor radius R: hub axis to blade tip at zero flap")
-    chord_m: float = parameter(0.14, "m", 0.01, 1.0, "calibrated",
-                            "blade chord c (provisional, inside MODEL.md §7's flying band)")
-    collective_pitch_deg: float = parameter(3.3, "deg", -10.0, 20.0, "calibrated",
-                                         "blade pitch theta_0 (provisional, see chord_m)")
+    chord_m: float = parameter(0.130, "m", 0.01, 1.0, "calibrated",
+                            "blade chord c (solidity 0.054): fitted with collective_pitch_deg "
+                            "to the paper's mu by `autogyro calibrate --out docs/calibration` "
+                            "on 2026-12-14; mu residuals -0.0086, +0.0011, +0.0086 at beta "
+                            "4.5, 5, 7 deg; docs/calibration.md")
+    collective_pitch_deg: float = parameter(3.17, "deg", -10.0, 20.0, "calibrated",
+                                         "blade pitch theta_0: fitted with chord_m by "
+                                         "`autogyro calibrate` on 2026-12-14 (see chord_m)")
     elements_per_blade: int = parameter(10, "-", 1, 100, "paper",
                                      "spanwise blade elements used by the BEMT")
 
