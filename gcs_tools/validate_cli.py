@@ -49,8 +49,11 @@ def _report(checks, source: str, wall: float | None) -> str:
         "| # | MODEL.md §7 | criterion | numbers | result |",
         "|---|---|---|---|---|",
     ]
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
     for k, c in enumerate(checks, 1):
-        lines.append(f"| {k} | {c.line} | {c.criterion} | {c.numbers} | "
+        lines.append(f"| {k} | {cell(c.line)} | {cell(c.criterion)} | {cell(c.numbers)} | "
                      f"{'PASS' if c.passed else '**FAIL**'} |")
     lines.append("")
     return "\n".join(lines)
