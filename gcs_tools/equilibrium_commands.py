@@ -22,8 +22,8 @@ def register(sub) -> None:
          "Searches chord (solidity 0.02-0.10) and collective pitch (0-8 deg) for the best "
          "match to mu = 0.23, 0.21, 0.17 at beta = 4.5, 5, 7 deg (V_w = 10 m/s, l_t = 1000 m) "
          "among blades that fly at every beta 4.5-9 deg with the tether clear of the ground: "
-         "coarse grid, trade-off frontier, Nelder-Mead, verification. About 10 minutes on "
-         "2 cores."),
+         "coarse grid, trade-off frontier (scipy secant per chord), balanced choice, "
+         "verification. About 20 minutes on 2 cores (4 with --grid-from)."),
         ("validate", validate_cli,
          "check MODEL.md §7's equilibrium trends and write the pass/fail report",
          "Runs the default equilibrium sweep (or reads --csv) and writes a Markdown table, "

@@ -138,6 +138,10 @@ def _trim_brakes(free_model, held, x, wind_vec, dt, limits):
     u = np.zeros(2)
     x, _ = _spin_up(held, x, _brakes(*u), wind_vec, dt)
     residual, x, outputs = _revolution_average(free_model, held, x, _brakes(*u), wind_vec, dt)
+    if residual[2] <= 0.0:
+        # Braking only slows rotors and lowers their lift: no brake setting lifts a vehicle
+        # that unbraked rotors cannot, so the callers' lift check can decide now.
+        return _brakes(*u), residual, x, outputs
     for _ in range(MAX_BRAKE_ITERATIONS):
         moments = residual[[layout.BETA, layout.CHI]]
         if np.all(np.abs(moments) < BRAKE_MOMENT_TOLERANCE_NM):
