@@ -1,7 +1,7 @@
 """Calibration of blade chord c and collective pitch theta_0 against the paper's tip-speed ratios.
 
 Targets (MODEL.md §7, V_w = 10 m/s, l_t = 1000 m): mu = 0.23 at beta = 4.5 deg, 0.21 at 5 deg,
-0.17 at 7 deg (mu averaged over the four rotors and over two revolutions). Admissible (MODEL.md
+0.17 at 7 deg (mu averaged over the four rotors and over four revolutions). Admissible (MODEL.md
 §7): the vehicle flies at every beta from 4.5 to 9 deg with the tether clear of the ground,
 i.e. the equilibrium converges and the lift margin V - w l_t is >= 0. The net lift grows with
 beta over that range, so the candidates are screened at ADMISSIBILITY_BETAS and the chosen one
@@ -141,7 +141,8 @@ def _end_balance(base: VehicleParams, chord: float, executor: Executor):
 
     def g(pitch: float) -> float:
         pitch = min(max(float(pitch), PITCH_BOUNDS_DEG[0]), PITCH_BOUNDS_DEG[1])
-        low, high = executor.map(_point, [(base, chord, pitch, b_low), (base, chord, pitch, b_high)])
+        low, high = executor.map(_point, [(base, chord, pitch, b_low),
+                                          (base, chord, pitch, b_high)])
         if not (low.converged and high.converged):
             raise CalibrationError(f"chord {chord:.4f} m, theta_0 {pitch:.3f} deg: "
                                    f"{low.reason or high.reason}")

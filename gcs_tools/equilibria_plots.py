@@ -15,8 +15,10 @@ from sitl.model.equilibrium import Equilibrium
 
 from .plots import _pyplot
 
-PANELS = (("z_ce_m", "z_ce [m]", "(a) altitude"), ("x_ce_m", "x_ce [m]", "(b) horizontal drift"),
-          ("tension_n", "T_t [N]", "(c) tether tension"), ("mu_mean", "mu [-]", "(d) tip-speed ratio"))
+PANELS = (("z_ce_m", "z_ce [m]", "(a) altitude"),
+          ("x_ce_m", "x_ce [m]", "(b) horizontal drift"),
+          ("tension_n", "T_t [N]", "(c) tether tension"),
+          ("mu_mean", "mu [-]", "(d) tip-speed ratio"))
 FRAME_SCALE = 8.0  # the frame is drawn this many times its size, as in the paper's figure
 
 

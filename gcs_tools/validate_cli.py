@@ -8,7 +8,6 @@ one. Exits 1 when a trend fails (the report is written either way).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from datetime import date
 from pathlib import Path
