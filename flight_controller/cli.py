@@ -120,6 +120,7 @@ def main(argv=None) -> int:
              "parameters": {name: fc.face.params.get(name) for name in fc.face.params.names},
              "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
              if periods.size else None,
+             "control_period_mean_ms": float(periods.mean() * 1e3) if periods.size else None,
              "station_bad_frames": fc.face.link.counters.bad_frames,
              "station_signature_refusals": signing.refused(fc.face.link.mav),
              "hil_bad_frames": fc.hil.counters.bad_frames,

@@ -70,14 +70,18 @@ def _lossy_run(tmp_path, duration: float, *proxy_args: str):
     sitl = start_sitl(hil, truth_port, "--speed", "max", "--duration", str(duration),
                       "--stats", str(tmp_path / "sitl.json"))
     proxy = start_proxy(proxy_port, hil, "--stats", str(tmp_path / "proxy.json"), *proxy_args)
-    fc = start_fc(proxy_port, "--gcs-port", str(listener.station.port), *FC_ARGS,
-                  "--stats", str(tmp_path / "fc.json"))
-    listener.pump(600, until=lambda _: sitl.poll() is not None)
-    code, err = finish(sitl, timeout=60)
-    finish(fc, timeout=60)
-    proxy.send_signal(signal.SIGTERM)
-    proxy.wait(10)
-    listener.close()
+    try:
+        fc = start_fc(proxy_port, "--gcs-port", str(listener.station.port), *FC_ARGS,
+                      "--stats", str(tmp_path / "fc.json"))
+        listener.pump(600, until=lambda _: sitl.poll() is not None)
+        code, err = finish(sitl, timeout=60)
+        finish(fc, timeout=60)
+    finally:
+        for proc in (sitl, proxy):
+            if proc.poll() is None:
+                proc.terminate()
+        proxy.wait(10)
+        listener.close()
     assert code == 0, err
     return (listener, json.loads((tmp_path / "sitl.json").read_text()),
             json.loads((tmp_path / "fc.json").read_text()),

@@ -9,7 +9,10 @@ Kinds (each a function of the generator, returning one datagram):
                  parameter set, actuator controls, sensors, commands)
     wrong_target valid commands, parameter sets and references addressed to system 42
     replay       earlier valid frames sent again, in a shuffled order
-Valid frames are packed with the victim's system id so only their content is hostile.
+The "valid" frames are well-formed but must change nothing: parameter sets out of range,
+unassigned command ids, attitude targets outside the reference limits, list requests,
+actuator controls for times that never were, heartbeats. (An in-range PARAM_SET from an
+unauthenticated station is a legitimate command: turn signing on to refuse those.)
 """
 
 from __future__ import annotations
@@ -40,14 +43,15 @@ class HostileStream:
         rng, mav = self.rng, self.mav
         choice = int(rng.integers(6))
         if choice == 0:
-            msg = mav.param_set_encode(target, 1, b"KP_BETA", float(rng.uniform(0, 200)), 9)
+            value = float(rng.uniform(1e7, 1e9)) * (1 if rng.random() < 0.5 else -1)
+            msg = mav.param_set_encode(target, 1, b"KP_BETA", value, 9)
         elif choice == 1:
-            msg = mav.command_long_encode(target, 1, int(rng.integers(0, 60000)), 0,
+            msg = mav.command_long_encode(target, 1, int(rng.integers(45000, 50000)), 0,
                                           *rng.uniform(-10, 10, 7))
-        elif choice == 2:
-            q = rng.normal(size=4)
-            msg = mav.set_attitude_target_encode(0, target, 1, 0, list(q / np.linalg.norm(q)),
-                                                 0, 0, 0, 0)
+        elif choice == 2:  # pitch 40-80 deg: outside any reference limit
+            pitch = math.radians(float(rng.uniform(40, 80)))
+            q = [math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0]
+            msg = mav.set_attitude_target_encode(0, target, 1, 0, q, 0, 0, 0, 0)
         elif choice == 3:
             msg = mav.param_request_list_encode(target, 1)
         elif choice == 4:
