@@ -150,7 +150,7 @@ def test_sigkill_of_the_runner_leaves_a_recoverable_log(tmp_path, reliability):
     assert result.messages == info.messages > 1000
     assert info.channels["/truth"]["count"] >= 300
     sitl_end = json.loads((tmp_path / "sitl_stats.json").read_text())["sim_time_s"]
-    assert sitl_end >= killed_at
+    assert sitl_end >= killed_at - 0.5  # the progress line rounds to whole seconds
     assert info.end_ns * 1e-9 >= sitl_end - 1.0  # at most the last second lost
     reliability("scenario runner killed", "SIGKILL of `autogyro run` mid-run", 1,
                 f"children followed it; `autogyro log recover` kept {result.messages} messages "
