@@ -32,7 +32,7 @@ FLUSH_SIM_NS = 1_000_000_000
 
 def json_bytes(record: dict) -> bytes:
     """Compact JSON with every non-finite float as null (JavaScript readers reject NaN)."""
-    return json.dumps(_finite(record), separators=(",", ":")).encode()
+    return json.dumps(json_safe(record), separators=(",", ":")).encode()
 
 
 def float32_record(record: dict) -> dict:
@@ -43,13 +43,14 @@ def float32_record(record: dict) -> dict:
             if isinstance(v, list) else v for k, v in record.items()}
 
 
-def _finite(value):
+def json_safe(value):
+    """NaN and infinities become None (JSON readers reject them); bytes become lists."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
+        return [json_safe(v) for v in value]
     if isinstance(value, (bytes, bytearray)):
         return list(value)
     return value

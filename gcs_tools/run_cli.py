@@ -21,7 +21,8 @@ from .offline import SIGNALS, run_offline
 from .plots import attitude_figure, estimator_figure, rotor_figure
 from .progress import Progress
 from .scenario import Scenario, ScenarioError, load_scenario
-from .verdict import evaluate_check, json_safe, summarize
+from .flight_log import json_safe
+from .verdict import evaluate_check, summarize
 
 
 def _speed(text: str) -> str:

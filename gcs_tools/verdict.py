@@ -87,14 +87,3 @@ def summarize(scenario: Scenario, series, checks: list[dict], *, divergence=None
     }
     summary["passed"] = divergence is None and all(c["passed"] for c in checks)
     return summary
-
-
-def json_safe(value):
-    """NaN and infinities become None (JSON readers reject them)."""
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
