@@ -14,7 +14,8 @@ integrating while every torque it drives is pinned at a limit and its error woul
 into that limit; and |Ki I| never exceeds the torque range. So a saturated loop recovers as soon
 as its error changes sign, instead of first unwinding a large integral.
 
-The controller is a pure function of (gains, integrator state, attitude, reference, dt).
+The controller is a pure function of (gains, integrator state, attitude, reference, dt); the
+autopilot core (autopilot.py) holds its state.
 """
 
 from __future__ import annotations
@@ -24,30 +25,36 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sitl.model.params import ParameterError
 
 
-def _gain(default: float, unit: str, doc: str, low: float = 0.0, high: float = 1e6):
-    return field(default=default, metadata={"unit": unit, "min": low, "max": high, "doc": doc})
+class GainError(ValueError):
+    """Gains that do not make a controller; the message names the field."""
+
+
+def gain(default: float, param: str, unit: str, doc: str, low: float = 0.0, high: float = 1e6):
+    """A gain field: its MAVLink parameter name (<= 16 characters), unit, range and meaning."""
+    return field(default=default, metadata={"param": param, "unit": unit, "min": low,
+                                            "max": high, "doc": doc})
 
 
 @dataclass(frozen=True)
 class AttitudeGains:
     """PI gains (angles in rad, torques in Nm) and torque limits; paper defaults."""
 
-    kp_beta: float = _gain(100.0, "Nm/rad", "pitch proportional gain K_p,beta")
-    ki_beta: float = _gain(2.0, "Nm/(rad s)", "pitch integral gain K_i,beta")
-    kp_xi: float = _gain(100.0, "Nm/rad", "roll proportional gain K_p,xi")
-    ki_xi: float = _gain(2.0, "Nm/(rad s)", "roll integral gain K_i,xi")
-    kp_chi: float = _gain(25.0, "Nm/rad", "yaw proportional gain K_p,chi")
-    ki_chi: float = _gain(2.0, "Nm/(rad s)", "yaw integral gain K_i,chi")
-    u_min_nm: float = _gain(-1.0, "Nm", "strongest braking torque", low=-100.0, high=0.0)
-    u_max_nm: float = _gain(0.0, "Nm", "weakest braking torque (0 = brake released)",
-                            low=-100.0, high=0.0)
+    kp_beta: float = gain(100.0, "KP_BETA", "Nm/rad", "pitch proportional gain K_p,beta")
+    ki_beta: float = gain(2.0, "KI_BETA", "Nm/(rad s)", "pitch integral gain K_i,beta")
+    kp_xi: float = gain(100.0, "KP_XI", "Nm/rad", "roll proportional gain K_p,xi")
+    ki_xi: float = gain(2.0, "KI_XI", "Nm/(rad s)", "roll integral gain K_i,xi")
+    kp_chi: float = gain(25.0, "KP_CHI", "Nm/rad", "yaw proportional gain K_p,chi")
+    ki_chi: float = gain(2.0, "KI_CHI", "Nm/(rad s)", "yaw integral gain K_i,chi")
+    u_min_nm: float = gain(-1.0, "U_MIN_NM", "Nm", "strongest braking torque", low=-100.0,
+                           high=0.0)
+    u_max_nm: float = gain(0.0, "U_MAX_NM", "Nm", "weakest braking torque (0 = brake released)",
+                           low=-100.0, high=0.0)
 
     def __post_init__(self) -> None:
         if not self.u_min_nm < self.u_max_nm:
-            raise ParameterError(f"[controller] u_min_nm = {self.u_min_nm} must be below "
+            raise GainError(f"[controller] u_min_nm = {self.u_min_nm} must be below "
                                  f"u_max_nm = {self.u_max_nm}")
 
 

@@ -10,13 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from sitl import signing
-from sitl.link import PortInUseError
-from sitl.process import instance_port
+from mavlink_io import signing
+from mavlink_io.endpoint import PortInUseError
+from mavlink_io.identity import GCS_PORTS, HIL_PORT, instance_port
 
-from .process import HIL_PORT, FcOptions, FlightController
-
-GCS_PORTS = (14550, 14540)
+from .process import FcOptions, FlightController
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -116,7 +114,7 @@ def main(argv=None) -> int:
     periods = np.array(fc.control_periods)
     stats = {"sim_time_s": fc.sim_time_s, "control_updates": len(periods) + 1,
              "euler_deg": np.degrees(fc.ekf.euler).tolist() if fc.ekf.initialised else None,
-             "reference_deg": np.degrees(fc.reference_rad).tolist(),
+             "reference_deg": np.degrees(fc.autopilot.reference_rad).tolist(),
              "parameters": {name: fc.face.params.get(name) for name in fc.face.params.names},
              "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
              if periods.size else None,

@@ -1,23 +1,25 @@
-"""The flight controller's MAVLink face for ground stations (first part).
+"""The flight controller's MAVLink face for ground stations.
 
-Identity sysid 1, compid 1, MAV_TYPE_KITE (there is no autogyro type), MAV_AUTOPILOT_GENERIC;
-HEARTBEAT custom_mode in PX4's layout with main mode 6 (offboard) since the reference comes
-from outside. Sent to UDP 14550 and 14540 (+10 x instance) and to every station that sends HEARTBEATs (at most 8), at
-wall-clock rates (telemetry is for people and stations, whatever the simulation speed),
-each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz, ATTITUDE 50 Hz (the
+Identity: system 1, component 1, MAV_TYPE_KITE (there is no autogyro type),
+MAV_AUTOPILOT_GENERIC; HEARTBEAT's custom_mode is the active mode's (modes/: attitude mode is
+main mode 6, offboard, in PX4's layout, since the reference comes from outside). Sent to UDP
+14550 and 14540 (+10 x instance) and to every station that sends HEARTBEATs (at most 8), at
+wall-clock rates (telemetry is for people and stations, whatever the simulation speed), each
+changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz, ATTITUDE 50 Hz (the
 estimate), ATTITUDE_TARGET 10 Hz (the active reference), GLOBAL_POSITION_INT,
-LOCAL_POSITION_NED and VFR_HUD 5 Hz; HOME_POSITION and AUTOPILOT_VERSION on request
-(REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES).
-In: SET_ATTITUDE_TARGET sets (beta_r, xi_r, chi_r) through MODEL.md §8 (pitch = beta, roll =
--xi, yaw = -chi), honouring type_mask bit 7 (ignore attitude); a zero quaternion or a reference
-outside the limits is refused with a STATUSTEXT. COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE,
-REQUEST_AUTOPILOT_CAPABILITIES, SET_MESSAGE_INTERVAL, DO_SET_MODE (always offboard), ARM/DISARM
-and PREFLIGHT_STORAGE (param1 = 1 saves the parameters when a file is configured) are
-acknowledged; other commands get MAV_RESULT_UNSUPPORTED. The parameter protocol (every gain,
-see parameters.py); MISSION_REQUEST_LIST -> MISSION_COUNT 0; PING and TIMESYNC answered;
-FILE_TRANSFER_PROTOCOL refused with a NAK. Still to come with the flight-controller issue:
-ESC_STATUS/NAMED_VALUE_FLOAT/GPS_RAW_INT, link-loss behaviour and the MAVProxy, MAVSDK and
-QGroundControl compatibility tests.
+LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT (rotor speeds, tether tension, torques,
+regenerated power) 5 Hz, GPS_RAW_INT and EXTENDED_SYS_STATE 1 Hz; HOME_POSITION and
+AUTOPILOT_VERSION on request (REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES).
+In: SET_ATTITUDE_TARGET sets the target (beta_r, xi_r, chi_r) through the MAVLink frame map
+(pitch = beta, roll = -xi, yaw = -chi; docs/model.md), honouring type_mask bit 7 (ignore
+attitude); a zero quaternion or a reference outside the limits is refused with a STATUSTEXT.
+COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES,
+SET_MESSAGE_INTERVAL, DO_SET_MODE (accepted; param2 naming a registered mode's custom_mode
+selects it), ARM/DISARM and PREFLIGHT_STORAGE (param1 = 1 saves the parameters when a file is
+configured) are acknowledged; other commands get MAV_RESULT_UNSUPPORTED. The parameter protocol
+(mavlink_io.parameters, the table in parameters.py); MISSION_REQUEST_LIST -> MISSION_COUNT 0;
+PING and TIMESYNC answered; FILE_TRANSFER_PROTOCOL refused with a NAK. A station silent for
+GCS_TIMEOUT_S is reported lost (the reference is held) and regained when heard again.
 """
 
 from __future__ import annotations
@@ -27,16 +29,24 @@ import time
 
 import numpy as np
 
-from sitl import conventions, signing
-from sitl.hil import RAD_S_TO_RPM, ROTOR_RPM_NAMES
-from sitl.link import MavlinkEndpoint, mavlink, mavlink_text, saturate_int16
+from mavlink_io import conventions, signing
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, saturate_int16
+from mavlink_io.hil import RAD_S_TO_RPM
+from mavlink_io.identity import FC_COMPONENT_ID, ROTOR_RPM_NAMES, SYSTEM_ID, TETHER_TENSION_NAME
+from mavlink_io.parameters import ParameterServer
 
+from .modes import BY_CUSTOM_MODE
 from .parameters import REFERENCE_LIMITS_DEG, ParameterTable
 
-PX4_OFFBOARD = 6 << 16
-IGNORE_ATTITUDE = 128
+IGNORE_ATTITUDE = mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # type_mask bit 7
 FTP_NAK, FTP_ERROR_UNKNOWN_COMMAND = 129, 7
-IGNORE_RATES = 7  # type_mask bits 0-2: the body rates are not part of the target
+IGNORE_RATES = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
+                | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
+SENSORS_PRESENT = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                   | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
+                   | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+                   | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
 MAX_STATIONS = 8
 STATUSTEXT_PER_S = 5  # more in one second are dropped and counted (a flood cannot echo)
 DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
@@ -53,7 +63,8 @@ DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
 class GroundStationFace:
     def __init__(self, fc, options):
         self.fc = fc
-        self.link = MavlinkEndpoint(bind_host=options.host, system_id=1, component_id=1)
+        self.link = MavlinkEndpoint(bind_host=options.host, system_id=SYSTEM_ID,
+                                    component_id=FC_COMPONENT_ID)
         if options.signing_key is not None:
             signing.enable(self.link.mav, options.signing_key)
         self.targets = {(options.host, port) for port in options.gcs_ports}
@@ -62,6 +73,7 @@ class GroundStationFace:
         self.home = options.home
         self.boot_ms = 0
         self.params = ParameterTable(fc)
+        self.param_server = ParameterServer(self.link, self.params, FC_COMPONENT_ID)
         self.param_file = options.param_file
         self.gcs_timeout_s = options.gcs_timeout_s
         self.reference_limits_deg = dict(REFERENCE_LIMITS_DEG)
@@ -112,7 +124,7 @@ class GroundStationFace:
             omega = [abs(r) / RAD_S_TO_RPM for r in fc.rotor_rpm]
             values["P_REGEN"] = float(sum(abs(u) * w for u, w in zip(fc.u, omega)))
         if fc.tether_tension_n is not None:
-            values["TETHER_T"] = fc.tether_tension_n
+            values[TETHER_TENSION_NAME] = fc.tether_tension_n
         return [mav.named_value_float_encode(self.boot_ms, name.encode(), value)
                 for name, value in values.items()]
 
@@ -123,7 +135,7 @@ class GroundStationFace:
         if silent and not self.station_lost:
             self.station_lost = True
             self.statustext(f"FC: ground station lost, holding beta_r "
-                            f"{math.degrees(self.fc.reference_rad[1]):.2f} deg")
+                            f"{math.degrees(self.fc.autopilot.reference_rad[1]):.2f} deg")
         elif not silent and self.station_lost:
             self.station_lost = False
             self.statustext("FC: ground station regained")
@@ -136,14 +148,15 @@ class GroundStationFace:
             if fc.armed:
                 base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
             return mav.heartbeat_encode(mavlink.MAV_TYPE_KITE, mavlink.MAV_AUTOPILOT_GENERIC,
-                                        base, PX4_OFFBOARD, mavlink.MAV_STATE_ACTIVE)
+                                        base, fc.autopilot.mode.custom_mode,
+                                        mavlink.MAV_STATE_ACTIVE)
         if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET:
-            roll, pitch, yaw = conventions.euler_from_model(*fc.reference_rad)
+            roll, pitch, yaw = conventions.euler_from_model(*fc.autopilot.reference_rad)
             q = conventions.quaternion_from_euler(roll, pitch, yaw)
             return mav.attitude_target_encode(boot_ms, IGNORE_RATES, [float(c) for c in q],
                                               0.0, 0.0, 0.0, 0.0)
         if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
-            sensors = 0x1 | 0x2 | 0x4 | 0x8 | 0x20  # gyro, accel, mag, baro, GPS
+            sensors = SENSORS_PRESENT
             return mav.sys_status_encode(sensors, sensors, sensors, 0, 0, -1, -1, 0, 0, 0, 0, 0,
                                          0)
         if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
@@ -202,21 +215,8 @@ class GroundStationFace:
             self._command(msg, address)
         elif kind == "FILE_TRANSFER_PROTOCOL":
             self._ftp_nak(msg, address)
-        elif kind == "PARAM_REQUEST_LIST" and msg.target_component in (0, 1):
-            for index, name in enumerate(self.params.names):
-                self._param_value(name, index, address)
-        elif kind == "PARAM_REQUEST_READ" and msg.target_component in (0, 1):
-            name = mavlink_text(msg.param_id)
-            names = self.params.names
-            if not name and 0 <= msg.param_index < len(names):
-                name = names[msg.param_index]
-            if name in names:
-                self._param_value(name, names.index(name), address)
-        elif kind == "PARAM_SET" and msg.target_component in (0, 1):
-            name = mavlink_text(msg.param_id)
-            if name in self.params.names:
-                self.params.set(name, float(msg.param_value))
-                self._param_value(name, self.params.names.index(name), address)
+        elif kind.startswith("PARAM_"):
+            self.param_server.handle(msg, address)
         elif kind == "MISSION_REQUEST_LIST":
             self.link.send(mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(),
                                                     0, getattr(msg, "mission_type", 0)), address)
@@ -240,13 +240,8 @@ class GroundStationFace:
         self.link.send(self.link.mav.file_transfer_protocol_encode(
             0, msg.get_srcSystem(), msg.get_srcComponent(), list(payload)), address)
 
-    def _param_value(self, name: str, index: int, address) -> None:
-        self.link.send(self.link.mav.param_value_encode(
-            name.encode(), self.params.get(name), mavlink.MAV_PARAM_TYPE_REAL32,
-            len(self.params.names), index), address)
-
     def _set_attitude_target(self, msg, address) -> None:
-        if msg.target_system not in (0, 1) or msg.type_mask & IGNORE_ATTITUDE:
+        if msg.target_system not in (0, SYSTEM_ID) or msg.type_mask & IGNORE_ATTITUDE:
             return
         q = np.asarray(msg.q, dtype=float)
         if not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-6:
@@ -259,10 +254,10 @@ class GroundStationFace:
             if not low <= value <= high:
                 self.statustext(f"FC: {name}_r {value:.1f} deg outside [{low:g}, {high:g}]")
                 return
-        self.fc.reference_rad = [xi, beta, chi]
+        self.fc.autopilot.set_target([xi, beta, chi])
 
     def _command(self, msg, address) -> None:
-        if msg.target_system not in (0, 1):
+        if msg.target_system not in (0, SYSTEM_ID):
             return
         result = mavlink.MAV_RESULT_UNSUPPORTED
         if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
@@ -280,7 +275,10 @@ class GroundStationFace:
         if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             result = self._set_interval(int(msg.param1), msg.param2)
         elif msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-            result = mavlink.MAV_RESULT_ACCEPTED  # always offboard: the reference is external
+            mode = BY_CUSTOM_MODE.get(int(msg.param2))
+            if mode is not None:
+                self.fc.autopilot.set_mode(mode.name)
+            result = mavlink.MAV_RESULT_ACCEPTED
         elif msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.fc.armed = msg.param1 >= 0.5
             result = mavlink.MAV_RESULT_ACCEPTED

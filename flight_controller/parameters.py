@@ -1,56 +1,53 @@
-"""The flight controller's parameters as ground stations see them (the parameter protocol).
+"""The flight controller's parameters as ground stations see them (served by
+mavlink_io.parameters).
 
-Every gain and torque limit of the attitude controller, the control rate, the limits on the
-reference a station may set, and the ground-station timeout are named REAL32 parameters. A
-PARAM_SET is checked against the parameter's range (and, for gains, the controller's own
-consistency check) and refused by answering with the unchanged value. The table can be saved
-to and loaded from a JSON file (MAV_CMD_PREFLIGHT_STORAGE).
+Every mode's gains (their MAVLink names come with their fields, see attitude.gain), the control
+rate, the limits on the reference a station may set, and the ground-station timeout are named
+REAL32 parameters. A PARAM_SET is checked against the parameter's range (and, for gains, the
+controller's own consistency check) and refused by answering with the unchanged value. The
+table can be saved to and loaded from a JSON file (MAV_CMD_PREFLIGHT_STORAGE).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import fields, replace
 from pathlib import Path
 
-from sitl.model.params import ParameterError
+from .autopilot import CONTROL_RATE_RANGE_HZ
+from .modes import GAIN_FIELDS, GAIN_PARAMETERS
 
-from .attitude import AttitudeGains
-
-GAIN_PARAMS = {  # MAVLink name (<= 16 characters) -> AttitudeGains field
-    "KP_BETA": "kp_beta", "KI_BETA": "ki_beta", "KP_XI": "kp_xi", "KI_XI": "ki_xi",
-    "KP_CHI": "kp_chi", "KI_CHI": "ki_chi", "U_MIN_NM": "u_min_nm", "U_MAX_NM": "u_max_nm",
-}
-_META = {f.name: f.metadata for f in fields(AttitudeGains)}
 REFERENCE_LIMITS_DEG = {"beta": (0.0, 15.0), "xi": (-10.0, 10.0), "chi": (-30.0, 30.0)}
 #: name -> (range, what it is). REF_*: the references SET_ATTITUDE_TARGET may ask for, deg.
 OTHER_PARAMS = {
-    "CTRL_RATE_HZ": ((1.0, 250.0), "control loop rate, Hz"),
+    "CTRL_RATE_HZ": (CONTROL_RATE_RANGE_HZ, "control loop rate, Hz"),
     "GCS_TIMEOUT_S": ((0.5, 3600.0), "ground station silent this long = lost, s"),
     **{f"REF_{axis.upper()}_{end}": ((-90.0, 90.0), f"{end.lower()} {axis}_r accepted, deg")
        for axis in REFERENCE_LIMITS_DEG for end in ("MIN", "MAX")},
 }
-LIMITS = {**{name: (_META[f]["min"], _META[f]["max"]) for name, f in GAIN_PARAMS.items()},
+LIMITS = {**{name: (GAIN_FIELDS[f].metadata["min"], GAIN_FIELDS[f].metadata["max"])
+             for name, (_, f) in GAIN_PARAMETERS.items()},
           **{name: bounds for name, (bounds, _) in OTHER_PARAMS.items()}}
 
 
 class ParameterTable:
-    """Reads and writes the flight controller's settings by MAVLink name; holds no state."""
+    """Reads and writes the flight controller's settings by MAVLink name; holds no state.
+    fc: anything with `autopilot` (autopilot.Autopilot) and `face` (gcs_timeout_s,
+    reference_limits_deg)."""
 
     def __init__(self, fc):
         self.fc = fc
 
     @property
     def names(self) -> list[str]:
-        return [*GAIN_PARAMS, *OTHER_PARAMS]
+        return [*GAIN_PARAMETERS, *OTHER_PARAMS]
 
     def get(self, name: str) -> float:
         fc = self.fc
-        if name in GAIN_PARAMS:
-            return float(getattr(fc.gains, GAIN_PARAMS[name]))
+        if name in GAIN_PARAMETERS:
+            return fc.autopilot.gain(GAIN_PARAMETERS[name][1])
         if name == "CTRL_RATE_HZ":
-            return float(fc.control_rate_hz)
+            return float(fc.autopilot.rate_hz)
         if name == "GCS_TIMEOUT_S":
             return float(fc.face.gcs_timeout_s)
         axis, end = name[4:].lower().split("_")
@@ -64,22 +61,19 @@ class ParameterTable:
         if not low <= value <= high:
             return False
         fc = self.fc
-        if name in GAIN_PARAMS:
-            try:
-                fc.gains = replace(fc.gains, **{GAIN_PARAMS[name]: float(value)})
-            except ParameterError:  # e.g. u_min above u_max
-                return False
-        elif name == "CTRL_RATE_HZ":
-            fc.control_rate_hz = float(value)
-        elif name == "GCS_TIMEOUT_S":
+        if name in GAIN_PARAMETERS:
+            return fc.autopilot.set_gain(GAIN_PARAMETERS[name][1], float(value))
+        if name == "CTRL_RATE_HZ":
+            return fc.autopilot.set_rate(float(value))
+        if name == "GCS_TIMEOUT_S":
             fc.face.gcs_timeout_s = float(value)
-        else:
-            axis, end = name[4:].lower().split("_")
-            low_now, high_now = fc.face.reference_limits_deg[axis]
-            bounds = (value, high_now) if end == "min" else (low_now, value)
-            if not bounds[0] < bounds[1]:
-                return False
-            fc.face.reference_limits_deg[axis] = bounds
+            return True
+        axis, end = name[4:].lower().split("_")
+        low_now, high_now = fc.face.reference_limits_deg[axis]
+        bounds = (value, high_now) if end == "min" else (low_now, value)
+        if not bounds[0] < bounds[1]:
+            return False
+        fc.face.reference_limits_deg[axis] = bounds
         return True
 
     def save(self, path: str | Path) -> None:

@@ -31,19 +31,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl import conventions
-from sitl.hil import ROTOR_RPM_NAMES, encode_controls
-from sitl.link import LOOPBACK, MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io import conventions
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io.hil import encode_controls
+from mavlink_io.identity import (FC_COMPONENT_ID, GCS_PORTS, HIL_PORT, HOME, LOOPBACK,
+                                 ROTOR_RPM_NAMES, SPIN_S, SYSTEM_ID, TETHER_TENSION_NAME)
+from mavlink_io.sensors import BY_NAME, HIL_SENSOR_SPECS
 
-from .attitude import AttitudeGains, Integrators, control, initial_integrators
+from .attitude import AttitudeGains
+from .autopilot import Autopilot
 from .estimator import EstimatorParams, NavigationEkf
 from .gcs_face import GroundStationFace
+from .modes import Estimate
 from .sensor_health import SensorHealth
 
-HIL_PORT = 4560
-DEFAULT_HOME = (28.6024, -81.2001, 30.0)
-SPIN_S = 0.002  # poll before sleeping while waiting for sensors (see MavlinkEndpoint.receive)
-IMU_BITS, MAG_BITS, PRESSURE_ALT_BIT = 0x3F, 0x1C0, 1 << 11
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
 
@@ -52,11 +53,11 @@ SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estim
 class FcOptions:
     sitl_port: int = HIL_PORT  # final values: the command line applies --instance
     host: str = LOOPBACK
-    gcs_ports: tuple = (14550, 14540)
+    gcs_ports: tuple = GCS_PORTS
     control_rate_hz: float = 100.0
     beta_ref_deg: float = 4.5
     armed: bool = True
-    home: tuple = DEFAULT_HOME
+    home: tuple = HOME
     initial_brakes_nm: tuple | None = None  # (u_1, u_3 = u_4): integrators start there
     duration_s: float | None = None  # stop after this much simulated time (None: until told)
     idle_exit_s: float | None = None  # stop after this long without sensors, once started
@@ -66,25 +67,24 @@ class FcOptions:
     sensor_timeout_s: float = 0.5  # no HIL_SENSOR this long (wall) = sensors lost
 
 
-
-SENSOR_FIELDS = ("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag", "zmag",
-                 "abs_pressure", "pressure_alt")
+CHECKED_FIELDS = tuple(f for spec in HIL_SENSOR_SPECS for f in spec.watched)
 
 
 def _finite_sensor(msg) -> bool:
-    return all(math.isfinite(getattr(msg, name)) for name in SENSOR_FIELDS)
+    return all(math.isfinite(getattr(msg, name)) for name in CHECKED_FIELDS)
 
 
 class FlightController:
     def __init__(self, options: FcOptions, gains: AttitudeGains = AttitudeGains(),
                  estimator: EstimatorParams = EstimatorParams()):
-        self.options, self.gains, self.estimator_params = options, gains, estimator
+        self.options, self.estimator_params = options, estimator
         self.hil = MavlinkEndpoint(remote=(options.host, options.sitl_port),
-                                   bind_host=options.host, system_id=1, component_id=1)
+                                   bind_host=options.host, system_id=SYSTEM_ID,
+                                   component_id=FC_COMPONENT_ID)
+        self.autopilot = Autopilot({"attitude": gains}, options.control_rate_hz,
+                                   (0.0, math.radians(options.beta_ref_deg), 0.0))
         self.face = GroundStationFace(self, options)
-        self.reference_rad = [0.0, math.radians(options.beta_ref_deg), 0.0]
         self.armed = options.armed
-        self.control_rate_hz = options.control_rate_hz  # CTRL_RATE_HZ may change it
         self.gps_report = None  # the last HIL_GPS, for GPS_RAW_INT
         self.rotor_rpm: list[float] | None = None  # the generators' tachometers, rpm
         self.tether_tension_n: float | None = None  # the load cell at C
@@ -100,9 +100,7 @@ class FlightController:
         self.ekf = NavigationEkf(self.estimator_params)
         self.health = SensorHealth()
         self._last_predict_usec: int | None = None
-        self.u = self._initial_brakes()
-        self.integrators = Integrators() if self.options.initial_brakes_nm is None else \
-            initial_integrators(self.gains, self.u)
+        self.autopilot.reset(self._initial_brakes())
         self.controlling = False
         self.time_usec: int | None = None
         self.ekf_start_usec: int | None = None
@@ -112,12 +110,17 @@ class FlightController:
         self.control_periods: list[float] = []  # wall-clock seconds between control updates
         self._last_control_wall: float | None = None
 
-    def _initial_brakes(self) -> np.ndarray:
+    def _initial_brakes(self) -> np.ndarray | None:
         brakes = self.options.initial_brakes_nm
         if brakes is None:
-            return np.zeros(4)
+            return None
         u1, u_lateral = brakes
         return np.array([u1, 0.0, u_lateral, u_lateral])
+
+    @property
+    def u(self) -> np.ndarray:
+        """The braking torques u_1..u_4 now commanded (held between control updates)."""
+        return self.autopilot.u
 
     # --- the loop -------------------------------------------------------------------------
     def stop(self, *_args) -> None:
@@ -163,7 +166,7 @@ class FlightController:
                                  f"not commanding")
 
     def _instrument(self, name: str, value: float) -> None:
-        if name == "TETHER_T":
+        if name == TETHER_TENSION_NAME:
             self.tether_tension_n = value
         elif name in ROTOR_RPM_NAMES:
             rpm = self.rotor_rpm or [0.0] * 4
@@ -208,7 +211,7 @@ class FlightController:
             self.face.statustext(f"FC: estimator settled at t = {t * 1e-6:.1f} s, control on")
         if t >= self.next_control_usec and self.controlling:
             self._control()
-            period = int(round(1e6 / self.control_rate_hz))
+            period = int(round(1e6 / self.autopilot.rate_hz))
             while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
                 self.next_control_usec += period
         brakes = self.u if self.armed else np.zeros(4)
@@ -232,17 +235,13 @@ class FlightController:
         return self.ekf.settled or (t_usec - self.ekf_start_usec) * 1e-6 >= SETTLE_LIMIT_S
 
     def _observe(self, msg, t_s: float) -> None:
-        bits, health = msg.fields_updated, self.health
-        if bits & IMU_BITS:
-            health.observe("imu", t_s, (msg.xacc, msg.yacc, msg.zacc, msg.xgyro, msg.ygyro,
-                                        msg.zgyro))
-        if bits & MAG_BITS:
-            health.observe("magnetometer", t_s, (msg.xmag, msg.ymag, msg.zmag))
-        if bits & PRESSURE_ALT_BIT:
-            health.observe("barometer", t_s, (msg.abs_pressure, msg.pressure_alt))
+        health = self.health
+        for spec in HIL_SENSOR_SPECS:
+            if msg.fields_updated & spec.fresh_bits:
+                health.observe(spec.name, t_s, tuple(getattr(msg, f) for f in spec.watched))
         gps = self.last_gps
         if gps is not None and gps.fix_type >= 3:
-            health.observe("gps", t_s, (gps.lat, gps.lon, gps.alt, gps.time_usec))
+            health.observe("gps", t_s, tuple(getattr(gps, f) for f in BY_NAME["gps"].watched))
         imu_was_healthy = health.healthy("imu")
         for event in health.update(t_s):
             self.face.statustext(f"FC: {event}")
@@ -260,14 +259,15 @@ class FlightController:
                 self.ekf.initialise(accel, mag, self._gps_position(gps), self._gps_velocity(gps))
                 self._last_predict_usec = t_usec
             return
-        if not (msg.fields_updated & IMU_BITS and health.healthy("imu")):
+        if not (msg.fields_updated & BY_NAME["imu"].fresh_bits and health.healthy("imu")):
             return  # no propagation on a stale or stuck IMU (control is held meanwhile)
         dt = (t_usec - self._last_predict_usec) * 1e-6
         self._last_predict_usec = t_usec
         self.ekf.predict((msg.xgyro, msg.ygyro, msg.zgyro), accel, dt)
-        if msg.fields_updated & MAG_BITS and health.healthy("magnetometer"):
+        if msg.fields_updated & BY_NAME["magnetometer"].fresh_bits and \
+                health.healthy("magnetometer"):
             self.ekf.update_mag(mag)
-        if msg.fields_updated & PRESSURE_ALT_BIT and health.healthy("barometer"):
+        if msg.fields_updated & BY_NAME["barometer"].fresh_bits and health.healthy("barometer"):
             self.ekf.update_baro(msg.pressure_alt - self.options.home[2])
         if gps_ok:
             self.ekf.update_gps(self._gps_position(gps), self._gps_velocity(gps))
@@ -285,10 +285,10 @@ class FlightController:
         if self._last_control_wall is not None:
             self.control_periods.append(now - self._last_control_wall)
         self._last_control_wall = now
-        attitude = np.array(conventions.model_from_euler(*self.ekf.euler))
-        command = control(self.gains, self.integrators, attitude, self.reference_rad,
-                          1.0 / self.control_rate_hz)
-        self.integrators, self.u = command.integrators, command.u
+        ekf = self.ekf
+        self.autopilot.update(Estimate(np.array(conventions.model_from_euler(*ekf.euler)),
+                                       conventions.from_ned(ekf.position_ned),
+                                       conventions.from_ned(ekf.velocity_ned)))
 
     def close(self) -> None:
         self.hil.close()

@@ -1,10 +1,9 @@
 """Is each sensor delivering fresh, changing readings? Real sensors are noisy: a reading that
 repeats exactly is stuck; a sensor that sends nothing new for a while has dropped out.
 
-    imu           stuck after 25 identical samples (0.1 s at 250 Hz); out after 0.1 s
-    magnetometer  stuck after 10 identical samples; out after 0.5 s
-    barometer     stuck after 10 identical samples; out after 0.5 s
-    gps           out after 2 s without a 3D fix
+The thresholds come with each sensor's description (mavlink_io.sensors.SENSORS): today the IMU
+is stuck after 25 identical samples (0.1 s at 250 Hz) and out after 0.1 s; the magnetometer
+and the barometer after 10 and 0.5 s; the GPS is out after 2 s without a 3D fix.
 Times are simulated seconds. `update` returns the transitions to report ("imu stuck",
 "imu back", ...). The flight controller uses only healthy sensors (see process.py).
 """
@@ -13,8 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-FROZEN_SAMPLES = {"imu": 25, "magnetometer": 10, "barometer": 10, "gps": 10**9}
-STALE_S = {"imu": 0.1, "magnetometer": 0.5, "barometer": 0.5, "gps": 2.0}
+from mavlink_io.sensors import SENSORS
+
+FROZEN_SAMPLES = {s.name: s.stuck_samples for s in SENSORS}
+STALE_S = {s.name: s.stale_s for s in SENSORS}
 
 
 @dataclass

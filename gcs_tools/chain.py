@@ -1,8 +1,9 @@
 """A scenario through the full MAVLink chain: SITL and flight controller as real processes, this
 process as the scripted ground station and logger.
 
-Order of a run: pick free ports and bind the station's two sockets; start the SITL (it trims
-and holds its clock at t = 0) and read its trim; start the flight controller with its
+Order of a run: pick free ports and bind the station's two sockets; resolve the scenario into
+what the SITL takes (a parameter file, a fault file, the trim pitch: the SITL knows nothing of
+scenarios); start the SITL (it trims and holds its clock at t = 0) and read its trim; start the flight controller with its
 integrators at the trim's brakes and the scenario's gains; fly, applying each action at its
 simulated time; stop both processes; close the log. A process that dies, a divergence or a
 stalled clock ends the run with the reason.
@@ -19,14 +20,18 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Callable
 
-from flight_controller.parameters import GAIN_PARAMS
-from sitl.link import MavlinkEndpoint, free_udp_ports, mavlink
+from flight_controller.autopilot import Autopilot
+from flight_controller.modes import GAIN_PARAMETERS
+from mavlink_io.endpoint import MavlinkEndpoint, free_udp_ports, mavlink
+from mavlink_io.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID
+from sitl.model.params import params_to_dict
 
 from . import processes
 from .flight_log import FlightLog
-from .ground_station import GCS_COMPONENT_ID, GCS_SYSTEM_ID, ScriptedStation
+from .ground_station import ScriptedStation
 from .scenario import Scenario
 from .scene import SCHEMAS, Scene
+from .toml_out import toml_text
 
 STALL_S = 30.0  # wall seconds without simulated time advancing that end the run
 ESTIMATE_RATE_HZ = 100.0
@@ -74,11 +79,21 @@ def _metadata(scenario: Scenario, speed: str, ports: dict) -> dict[str, dict[str
 
 
 def _write_gains(scenario: Scenario, path: Path) -> None:
-    path.write_text(json.dumps({name: getattr(scenario.gains, field_name)
-                                for name, field_name in GAIN_PARAMS.items()}, indent=1) + "\n")
+    autopilot = Autopilot(scenario.gains)
+    path.write_text(json.dumps({name: autopilot.gain(field_name)
+                                for name, (_, field_name) in GAIN_PARAMETERS.items()},
+                               indent=1) + "\n")
 
 
-def run_chain(scenario: Scenario, scenario_path: Path, out: Path, speed: str = "max",
+def write_sitl_inputs(scenario: Scenario, out: Path) -> tuple[Path, Path]:
+    """The scenario as the SITL takes it: its vehicle parameters and its faults, as files."""
+    params, faults = out / "sitl_params.toml", out / "sitl_faults.toml"
+    params.write_text(toml_text(params_to_dict(scenario.params)))
+    faults.write_text(toml_text({"faults": [f.table() for f in scenario.faults]}))
+    return params, faults
+
+
+def run_chain(scenario: Scenario, out: Path, speed: str = "max",
               progress: Callable[[float, float], None] | None = None,
               station_ports: tuple[int, ...] = ()) -> ChainResult:
     """station_ports: more UDP ports the flight controller sends telemetry to (a person's
@@ -100,14 +115,16 @@ def run_chain(scenario: Scenario, scenario_path: Path, out: Path, speed: str = "
     start = time.perf_counter()
     failure = None
     try:
-        sitl = processes.start_sitl(scenario_path, scenario.seed, speed, hil_port, truth_port,
+        params_file, faults_file = write_sitl_inputs(scenario, out)
+        sitl = processes.start_sitl(params_file, faults_file, scenario.beta_ref_deg,
+                                    scenario.seed, speed, hil_port, truth_port,
                                     out / "trim.json", scenario.duration_s,
                                     out / "sitl_stats.json")
         children.append(sitl)
         trim = processes.read_trim(out / "trim.json")
         _write_gains(scenario, out / "fc_parameters.json")
-        fc = processes.start_fc(hil_port, [gcs_port, *station_ports], scenario.beta_ref_deg, scenario.rate_hz,
-                                trim["brakes_nm"], out / "fc_parameters.json",
+        fc = processes.start_fc(hil_port, [gcs_port, *station_ports], scenario.beta_ref_deg,
+                                scenario.rate_hz, trim["brakes_nm"], out / "fc_parameters.json",
                                 out / "fc_stats.json")
         children.append(fc)
         start = time.perf_counter()

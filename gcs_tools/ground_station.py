@@ -3,12 +3,12 @@ truth stream, logs every frame, and applies the scenario's actions at their simu
 
 Simulated time is the truth stream's time_boot_ms (the SITL owns the clock). An action due at
 t is sent when the first truth sample at or after t arrives; its send time is logged in
-/events. Commands go out the way a person's station sends them:
-    beta/xi/chi_ref_deg      SET_ATTITUDE_TARGET to the flight controller (MODEL.md §8),
-                             resent until its ATTITUDE_TARGET echo agrees
-    wind_speed_m_per_s,      PARAM_SET SIM_WIND_SPD / SIM_WIND_DIR to the SITL's truth port,
-    wind_direction_deg       resent until its PARAM_VALUE echo agrees
-    kp_beta, ki_beta, ...    PARAM_SET of the gain's MAVLink name to the flight controller
+/events. Commands go out the way a person's station sends them (gcs_tools/actions.py says which
+key becomes which command):
+    Reference                SET_ATTITUDE_TARGET to the flight controller (the MAVLink frame
+                             map of docs/model.md), resent until its ATTITUDE_TARGET echo agrees
+    Parameter                PARAM_SET to the flight controller or to the SITL's truth port,
+                             resent until its PARAM_VALUE echo agrees
 """
 
 from __future__ import annotations
@@ -20,22 +20,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flight_controller.parameters import GAIN_PARAMS
-from sitl import conventions
-from sitl.link import MavlinkEndpoint, mavlink, mavlink_text
-from sitl.model import layout
-from sitl.truth_stream import wind_from_direction_deg
+from mavlink_io import conventions
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io.identity import (FC_COMPONENT_ID, ROTOR_NAMES, SITL_COMPONENT_ID, SYSTEM_ID,
+                                 TETHER_TENSION_NAME)
 
+from .actions import ACTIONS, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
 from .scene import SCENE, TRANSFORMS, Scene
 
-GCS_SYSTEM_ID, GCS_COMPONENT_ID = 255, 190
 RESEND_S = 0.5
 SCENE_INTERVAL_S = 0.5
-PARAM_NAME = {field_name: name for name, field_name in GAIN_PARAMS.items()}
 ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4}
-REFERENCE_KEYS = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
-IGNORE_RATES_AND_THRUST = 0x07 | 0x40
+IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+                           | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
+                           | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE
+                           | mavlink.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE)
 
 
 @dataclass
@@ -85,7 +85,7 @@ class ScriptedStation:
             self._log_frame("truth", "rx", msg)
             self._on_truth(msg)
         for msg, address, _ in self.gcs.receive(0.0):
-            if msg.get_srcSystem() == 1 and msg.get_srcComponent() == 1:
+            if msg.get_srcSystem() == SYSTEM_ID and msg.get_srcComponent() == FC_COMPONENT_ID:
                 self.fc_address = address
             self._log_frame("gcs", "rx", msg)
             self._on_fc(msg)
@@ -129,14 +129,14 @@ class ScriptedStation:
 
     def _on_value(self, name: str, value: float) -> None:
         self.values[name] = value
-        if name == "TETHER_T":
+        if name == TETHER_TENSION_NAME:
             self.truth["tension_n"] = value
         elif name[:1] == "U" and name[1:].isdigit():
             self.truth[f"u{name[1:]}_nm"] = value
         else:
             for prefix, key in (("OMEGA_", "omega_{}_rad_s"), ("THRUST_", "thrust_{}_n"),
                                 ("MU_", "mu_{}")):
-                if name.startswith(prefix) and name[len(prefix):] in layout.ROTOR_NAMES:
+                if name.startswith(prefix) and name[len(prefix):] in ROTOR_NAMES:
                     self.truth[key.format(name[len(prefix):])] = value
 
     def _emit_truth(self) -> None:
@@ -188,20 +188,21 @@ class ScriptedStation:
         """Sends the commands for one scenario action (none: the current reference)."""
         self.log.record("/events", self.t_ns, {"t_s": self.t_s, "action_t_s": t_action_s,
                                                "changes": changes})
-        if not changes or any(k in changes for k in REFERENCE_KEYS):
-            for i, key in enumerate(REFERENCE_KEYS):
-                self.reference_deg[i] = changes.get(key, self.reference_deg[i])
-            self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
-        if "wind_speed_m_per_s" in changes:
-            self.wind_speed = changes["wind_speed_m_per_s"]
-            self._queue(Pending("param", "sitl", "SIM_WIND_SPD", self.wind_speed))
-        if "wind_direction_deg" in changes:
-            self.wind_direction = changes["wind_direction_deg"]
-            self._queue(Pending("param", "sitl", "SIM_WIND_DIR",
-                                wind_from_direction_deg(self.wind_direction)))
+        reference_changed = not changes
         for key, value in changes.items():
-            if key in PARAM_NAME:
-                self._queue(Pending("param", "fc", PARAM_NAME[key], value))
+            command = ACTIONS[key].chain
+            if key == "wind_speed_m_per_s":
+                self.wind_speed = value  # recorded beside the truth
+            elif key == "wind_direction_deg":
+                self.wind_direction = value
+            if isinstance(command, Reference):
+                self.reference_deg[command.index] = value
+                reference_changed = True
+            elif isinstance(command, Parameter):
+                self._queue(Pending("param", command.target, command.name,
+                                    command.to_param(value)))
+        if reference_changed:
+            self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
 
     def _queue(self, command: Pending) -> None:
         self.pending = [p for p in self.pending
@@ -217,11 +218,14 @@ class ScriptedStation:
         if command.kind == "attitude":
             xi, beta, chi = (math.radians(v) for v in command.value)
             q = conventions.quaternion_from_euler(*conventions.euler_from_model(xi, beta, chi))
-            msg = link.mav.set_attitude_target_encode(int(self.t_s * 1000) & 0xFFFFFFFF, 1, 1,
+            msg = link.mav.set_attitude_target_encode(int(self.t_s * 1000) & 0xFFFFFFFF,
+                                                      SYSTEM_ID, FC_COMPONENT_ID,
                                                       IGNORE_RATES_AND_THRUST,
                                                       [float(c) for c in q], 0.0, 0.0, 0.0, 0.0)
         else:
-            msg = link.mav.param_set_encode(1, 1, command.name.encode(), float(command.value),
+            component = FC_COMPONENT_ID if command.target == "fc" else SITL_COMPONENT_ID
+            msg = link.mav.param_set_encode(SYSTEM_ID, component, command.name.encode(),
+                                            float(command.value),
                                             mavlink.MAV_PARAM_TYPE_REAL32)
         link.send(msg, address)
         self._log_frame("gcs" if command.target == "fc" else "truth", "tx", msg)
@@ -251,7 +255,8 @@ class ScriptedStation:
         if self.fc_address is None:
             return
         for msg_id, hz in rates_hz.items():
-            msg = self.gcs.mav.command_long_encode(1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+            msg = self.gcs.mav.command_long_encode(SYSTEM_ID, FC_COMPONENT_ID,
+                                                   mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
                                                    msg_id, 1e6 / hz, 0, 0, 0, 0, 0)
             self.gcs.send(msg, self.fc_address)
             self._log_frame("gcs", "tx", msg)

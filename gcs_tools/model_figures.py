@@ -295,7 +295,7 @@ def draw_vehicle(path, params: VehicleParams | None = None) -> None:
     _side_view(ax_side, params, x, geo, box_ratio)
     fig.suptitle("Tethered quad-rotor autogyro at the representative state "
                  f"(β = {math.degrees(x[layout.BETA]):g}°, rotors at "
-                 f"{abs(x[layout.N_Q + layout.PSI[0]]):g} rad/s, coning "
+                 f"{abs(x[layout.PSI_DOT[0]]):g} rad/s, coning "
                  f"{math.degrees(x[layout.THETA[0, 0]]):g}°)", fontsize=12)
     fig.savefig(path, dpi=DPI)
     plt.close(fig)

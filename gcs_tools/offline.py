@@ -2,27 +2,31 @@
 
 The same scenario drives the full MAVLink chain; offline it is the reference that the chain
 must reproduce. Of a scenario's vehicle faults, the brake faults and gusts act here too (the
-sensor faults need the sensors: chain runs only). The u_i recorded are the torques the rotors feel (faults included), as in the chain's truth. Everything is deterministic: no clocks, no random sources in the loop.
+sensor faults need the sensors: chain runs only). The u_i recorded are the torques the rotors
+feel (faults included), as in the chain's truth. The controller is the flight controller's own
+autopilot core. Everything is deterministic: no clocks, no random sources in the loop.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from flight_controller.attitude import control, initial_integrators
+from flight_controller.autopilot import Autopilot
+from flight_controller.modes import Estimate
+from sitl import vehicle_faults
 from sitl.model import layout
 from sitl.model.model import DivergenceError, Model
 from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, R_MU, R_OMEGA,
                                 R_THRUST, wind_vector)
 from sitl.model.trim import Trim, trim
-from sitl import vehicle_faults
 from sitl.model.turbulence import WindField
 
-from .scenario import GAIN_KEYS, Scenario
+from .actions import ACTIONS
+from .scenario import Scenario
 
 ROTORS = layout.ROTOR_NAMES
 SIGNALS = (("t_s", "beta_deg", "beta_ref_deg", "beta_error_deg", "xi_deg", "chi_deg",
@@ -43,30 +47,20 @@ class RunResult:
 
 
 @dataclass
-class _Environment:
-    """What actions change during a run."""
+class FlightState:
+    """What actions change during a run (gcs_tools/actions.py says which key changes what)."""
 
-    reference_rad: list  # [xi_r, beta_r, chi_r]
+    autopilot: Autopilot
     wind_speed: float
     wind_direction: float
-    gains: object  # AttitudeGains
 
     def apply(self, changes: dict) -> None:
         for key, value in changes.items():
-            if key == "wind_speed_m_per_s":
-                self.wind_speed = value
-            elif key == "wind_direction_deg":
-                self.wind_direction = value
-            elif key in GAIN_KEYS:
-                self.gains = replace(self.gains, **{key: value})
-            else:
-                self.reference_rad[("xi_ref_deg", "beta_ref_deg", "chi_ref_deg").index(key)] = \
-                    math.radians(value)
+            ACTIONS[key].offline(self, value)
 
 
-
-def _row(t, x, u, out, env) -> list:
-    beta_ref = math.degrees(env.reference_rad[1])
+def _row(t, x, u, out, env: FlightState) -> list:
+    beta_ref = math.degrees(env.autopilot.reference_rad[1])
     beta = math.degrees(x[layout.BETA])
     row = [t, beta, beta_ref, beta - beta_ref, math.degrees(x[layout.XI]),
            math.degrees(x[layout.CHI]), x[layout.X_C], x[layout.Y_C], x[layout.Z_C], *u]
@@ -83,15 +77,17 @@ def run_offline(scenario: Scenario,
     params = scenario.params
     start = trim(params, scenario.beta_ref_deg, dt=scenario.dt_s)
     model = Model(params)
-    env = _Environment([0.0, math.radians(scenario.beta_ref_deg),
-                        math.radians(params.environment.wind_direction_deg)],
-                       params.environment.wind_speed_m_per_s,
-                       params.environment.wind_direction_deg, scenario.gains)
+    autopilot = Autopilot(scenario.gains, scenario.rate_hz,
+                          (0.0, math.radians(scenario.beta_ref_deg),
+                           math.radians(params.environment.wind_direction_deg)),
+                          brakes_nm=start.brakes_nm)
+    env = FlightState(autopilot, params.environment.wind_speed_m_per_s,
+                      params.environment.wind_direction_deg)
     control_dt = 1.0 / scenario.rate_hz
     n_ticks = int(round(scenario.duration_s * scenario.rate_hz))
     record_every = max(1, int(round(scenario.record_interval_s * scenario.rate_hz)))
     progress_every = max(1, int(round(scenario.rate_hz)))
-    x, state, u = start.x, initial_integrators(scenario.gains, start.brakes_nm), start.brakes_nm
+    x, u = start.x, start.brakes_nm
     out = model.evaluate(x, u, wind_vector(env.wind_speed, env.wind_direction))[1]
     rows = [_row(0.0, x, u, out, env)]
     pending = list(scenario.actions)
@@ -105,9 +101,8 @@ def run_offline(scenario: Scenario,
             env.apply(pending.pop(0).changes)
         wind = field.step(env.wind_speed + vehicle_faults.gust_speed(scenario.faults, t),
                           env.wind_direction)
-        command = control(env.gains, state, x[layout.ATTITUDE], env.reference_rad,
-                          control_dt)
-        state, u = command.integrators, command.u
+        u = autopilot.update(Estimate(x[layout.ATTITUDE], x[layout.POSITION],
+                                      x[layout.VELOCITY]), control_dt)
         try:
             applied = vehicle_faults.brakes(scenario.faults, t, u)
             step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, applied, wind)

@@ -85,10 +85,12 @@ def start(name: str, module_args: list[str], ready_prefix: str, timeout_s: float
     raise ProcessError(f"{name} was not ready after {timeout_s:.0f} s:\n{child.tail()}")
 
 
-def start_sitl(scenario_path: Path, seed: int, speed: str, hil_port: int, truth_port: int,
-               trim_file: Path, duration_s: float, stats_file: Path) -> Child:
+def start_sitl(params_file: Path, faults_file: Path, beta_deg: float, seed: int, speed: str,
+               hil_port: int, truth_port: int, trim_file: Path, duration_s: float,
+               stats_file: Path) -> Child:
     return start("autogyro-sitl",
-                 ["sitl", "--scenario", str(scenario_path), "--seed", str(seed),
+                 ["sitl", "--params", str(params_file), "--faults", str(faults_file),
+                  "--beta", repr(float(beta_deg)), "--seed", str(seed),
                   "--speed", speed, "--hil-port", str(hil_port), "--truth-port",
                   str(truth_port), "--trim-file", str(trim_file), "--duration",
                   repr(float(duration_s)), "--stats", str(stats_file)],

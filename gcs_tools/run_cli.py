@@ -81,8 +81,8 @@ def main(args: argparse.Namespace) -> int:
         summary, series, title = _offline(scenario, out, progress)
         estimate = None
     else:
-        summary, series, estimate, title = _chain(scenario, Path(args.scenario), out,
-                                                  args.speed, progress, tuple(args.station_port))
+        summary, series, estimate, title = _chain(scenario, out, args.speed, progress,
+                                                  tuple(args.station_port))
     progress.close()
     summary["outcome"] = outcome(summary)
     (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
@@ -123,8 +123,8 @@ def _offline(scenario: Scenario, out: Path, progress) -> tuple[dict, dict, str]:
     return summary, series, f"{scenario.name}: offline, controller on true attitude"
 
 
-def _chain(scenario: Scenario, path: Path, out: Path, speed: str, progress, station_ports):
-    result = run_chain(scenario, path, out, speed, progress, station_ports)
+def _chain(scenario: Scenario, out: Path, speed: str, progress, station_ports):
+    result = run_chain(scenario, out, speed, progress, station_ports)
     series, estimate = series_from_log(result.log_path)
     if series["t_s"].size < 2:
         summary = {"scenario": scenario.name, "checks": [], "diverged": None}

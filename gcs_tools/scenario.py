@@ -11,17 +11,17 @@
     [initial]
     beta_ref_deg = 4.5                # trim here; the pitch reference starts here
 
-    [controller]                      # optional: rate and AttitudeGains overrides
+    [controller]                      # optional: rate and any mode's gains (kp_beta, ...)
     rate_hz = 100
 
     [simulation]                      # optional
     dt_ms = 10
     record_interval_s = 0.1
 
-    [[actions]]                       # in time order; each sets one or more of:
-    t_s = 2000                        #   beta_ref_deg, xi_ref_deg, chi_ref_deg,
-    beta_ref_deg = 5.0                #   wind_speed_m_per_s, wind_direction_deg, and any
-                                      #   [controller] gain (kp_beta, ki_beta, ..., u_min_nm)
+    [[actions]]                       # in time order; each sets one or more of the keys
+    t_s = 2000                        #   of gcs_tools/actions.py: beta_ref_deg, xi_ref_deg,
+    beta_ref_deg = 5.0                #   chi_ref_deg, wind_speed_m_per_s,
+                                      #   wind_direction_deg, any [controller] gain
 
     [[faults]]                        # optional vehicle faults (sitl/vehicle_faults.py)
     t_s = 300                         # onset; duration_s = 20 ends it (default: for ever)
@@ -51,21 +51,17 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
-from flight_controller.attitude import AttitudeGains
+from flight_controller.attitude import GainError
+from flight_controller.autopilot import default_gains, gains_with
+from flight_controller.modes import GAIN_FIELDS
 from sitl.model.params import ParameterError, VehicleParams, params_from_dict
-from sitl.vehicle_faults import ROTORS as ROTOR_NAMES
-from sitl.vehicle_faults import SENSORS, VehicleFault
+from sitl.vehicle_faults import FaultError, VehicleFault, parse_faults
 
-SENSOR_NAMES = tuple(SENSORS)
+from .actions import ACTIONS
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,64}")
 STATS = ("mean", "mean_abs", "max", "min", "max_abs", "final", "std")
-GAIN_KEYS = tuple(f.name for f in fields(AttitudeGains))
-ACTION_RANGES = {"beta_ref_deg": (-20.0, 30.0), "xi_ref_deg": (-20.0, 20.0),
-                 "chi_ref_deg": (-180.0, 180.0), "wind_speed_m_per_s": (0.0, 60.0),
-                 "wind_direction_deg": (-360.0, 360.0),
-                 **{f.name: (f.metadata["min"], f.metadata["max"]) for f in fields(AttitudeGains)}}
-ACTION_KEYS = tuple(ACTION_RANGES)
+ACTION_KEYS = tuple(ACTIONS)
 
 
 class ScenarioError(ValueError):
@@ -98,7 +94,7 @@ class Scenario:
     params: VehicleParams
     beta_ref_deg: float
     rate_hz: float
-    gains: AttitudeGains
+    gains: dict  # mode name -> its gains (flight_controller.autopilot.default_gains)
     dt_s: float
     record_interval_s: float
     actions: tuple[Action, ...] = ()
@@ -144,16 +140,15 @@ def _name(value: Any) -> str:
     return value
 
 
-def _gains(table: Mapping[str, Any]) -> tuple[float, AttitudeGains]:
-    names = {f.name: f for f in fields(AttitudeGains)}
-    _only("[controller]", table, ["rate_hz", *names])
+def _gains(table: Mapping[str, Any]) -> tuple[float, dict]:
+    _only("[controller]", table, ["rate_hz", *GAIN_FIELDS])
     rate = _number("[controller] rate_hz", table.get("rate_hz", 100.0), 1.0, 1000.0, "Hz")
-    kwargs = {k: _number(f"[controller] {k}", v, names[k].metadata["min"],
-                         names[k].metadata["max"], names[k].metadata["unit"])
-              for k, v in table.items() if k != "rate_hz"}
+    changes = {k: _number(f"[controller] {k}", v, GAIN_FIELDS[k].metadata["min"],
+                          GAIN_FIELDS[k].metadata["max"], GAIN_FIELDS[k].metadata["unit"])
+               for k, v in table.items() if k != "rate_hz"}
     try:
-        return rate, AttitudeGains(**kwargs)
-    except ParameterError as err:
+        return rate, gains_with(default_gains(), changes)
+    except GainError as err:
         raise ScenarioError(str(err)) from None
 
 
@@ -165,8 +160,8 @@ def _action(index: int, raw: Any, duration: float) -> Action:
     if "t_s" not in raw:
         raise ScenarioError(f"{where}: missing t_s (the simulated time of the action, s)")
     t = _number(f"{where} t_s", raw["t_s"], 0.0, duration, "s")
-    changes = {k: _number(f"{where} {k}", v, *ACTION_RANGES[k]) for k, v in raw.items()
-               if k != "t_s"}
+    changes = {k: _number(f"{where} {k}", v, ACTIONS[k].low, ACTIONS[k].high, ACTIONS[k].unit)
+               for k, v in raw.items() if k != "t_s"}
     if not changes:
         raise ScenarioError(f"{where} changes nothing; set one of {', '.join(ACTION_KEYS)}")
     return Action(t, changes)
@@ -192,42 +187,6 @@ def _check(index: int, raw: Any, duration: float, signals) -> Check:
     return Check(name, signal, stat, start, end, bounds.get("min"), bounds.get("max"))
 
 
-FAULT_KEYS = {"brake_stuck": ("rotor", "torque_nm"), "brake_dead": ("rotor",),
-              "sensor_stuck": ("sensor",), "sensor_dropout": ("sensor",), "gps_outage": (),
-              "gust": ("speed_m_s",)}
-
-
-def _fault(index: int, raw: Any, duration: float) -> VehicleFault:
-    where = f"[[faults]] #{index + 1}"
-    if not isinstance(raw, Mapping):
-        raise ScenarioError(f"{where} must be a table")
-    kind = raw.get("kind")
-    if kind not in FAULT_KEYS:
-        raise ScenarioError(f"{where} kind = {kind!r}; allowed: {', '.join(FAULT_KEYS)}")
-    needed = FAULT_KEYS[kind]
-    _only(where, raw, ["t_s", "kind", "duration_s", *needed])
-    missing = [k for k in ("t_s", *needed) if k not in raw]
-    if missing:
-        raise ScenarioError(f"{where} ({kind}): missing {', '.join(missing)}")
-    values = {"t_s": _number(f"{where} t_s", raw["t_s"], 0.0, duration, "s"),
-              "duration_s": _number(f"{where} duration_s", raw.get("duration_s", 1e9), 1e-3,
-                                    1e9, "s")}
-    if "rotor" in needed:
-        if raw["rotor"] not in ROTOR_NAMES:
-            raise ScenarioError(f"{where} rotor = {raw['rotor']!r}; one of A, B, D, E")
-        values["rotor"] = ROTOR_NAMES.index(raw["rotor"])
-    if "torque_nm" in needed:
-        values["torque_nm"] = _number(f"{where} torque_nm", raw["torque_nm"], -1.0, 0.0, "Nm")
-    if "sensor" in needed:
-        if raw["sensor"] not in SENSOR_NAMES:
-            raise ScenarioError(f"{where} sensor = {raw['sensor']!r}; one of "
-                                f"{', '.join(SENSOR_NAMES)}")
-        values["sensor"] = raw["sensor"]
-    if "speed_m_s" in needed:
-        values["speed_m_s"] = _number(f"{where} speed_m_s", raw["speed_m_s"], -30.0, 40.0, "m/s")
-    return VehicleFault(kind, **values)
-
-
 def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") -> Scenario:
     """Validates a parsed scenario; `signals` are the names checks may refer to."""
     top = ["name", "description", "duration_s", "seed", "vehicle", "initial", "controller",
@@ -244,7 +203,7 @@ def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") 
     initial = _table(data, "initial")
     _only("[initial]", initial, ["beta_ref_deg"])
     beta = _number("[initial] beta_ref_deg", initial.get("beta_ref_deg", 4.5),
-                   *ACTION_RANGES["beta_ref_deg"])
+                   ACTIONS["beta_ref_deg"].low, ACTIONS["beta_ref_deg"].high, "deg")
     rate, gains = _gains(_table(data, "controller"))
     sim = _table(data, "simulation")
     _only("[simulation]", sim, ["dt_ms", "record_interval_s"])
@@ -261,7 +220,10 @@ def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") 
     if not all(isinstance(r, list) for r in (raw_actions, raw_checks, raw_faults)):
         raise ScenarioError("actions, checks and faults must be arrays of tables ([[actions]], "
                             "[[checks]], [[faults]])")
-    faults = tuple(_fault(i, f, duration) for i, f in enumerate(raw_faults))
+    try:
+        faults = parse_faults(raw_faults, duration)
+    except FaultError as err:
+        raise ScenarioError(str(err)) from None
     actions = tuple(sorted((_action(i, a, duration) for i, a in enumerate(raw_actions)),
                            key=lambda a: a.t_s))
     checks = tuple(_check(i, c, duration, signals) for i, c in enumerate(raw_checks))

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .link import free_udp_ports
+from mavlink_io.endpoint import free_udp_ports
 from .model import layout
 from .model.derivative import evaluate
 from .model.model import DivergenceError, Model
@@ -80,7 +80,7 @@ def step_size_errors(final: np.ndarray, ref: np.ndarray) -> dict:
     return {"position_m": float(err[layout.POSITION].max()),
             "attitude_deg": float(np.degrees(err[layout.ATTITUDE].max())),
             "flap_deg": float(np.degrees(err[layout.THETA.ravel()].max())),
-            "rotor_speed_rad_s": float(err[layout.N_Q + layout.PSI].max())}
+            "rotor_speed_rad_s": float(err[layout.PSI_DOT].max())}
 
 
 def step_study_rows(t_end_s: float = 10.0, steps_ms=(2.5, 5.0, 10.0, 20.0, 50.0, 100.0)):

@@ -7,11 +7,14 @@ import json
 import sys
 from pathlib import Path
 
-from .link import PortInUseError
+from mavlink_io.endpoint import PortInUseError
+from mavlink_io.identity import HIL_PORT, TRUTH_PORT, instance_port
+
+from . import __version__
 from .model.params import ParameterError, VehicleParams, load_params
 from .model.trim import TrimError, trim
-from .process import (HIL_PORT, TRUTH_PORT, Sitl, SitlOptions, install_signal_handlers,
-                      instance_port, report, stats_json)
+from .process import Sitl, SitlOptions, install_signal_handlers, report, stats_json
+from .vehicle_faults import FaultError, load_faults
 
 
 def _speed(text: str) -> float | None:
@@ -34,12 +37,15 @@ def build_parser() -> argparse.ArgumentParser:
                     f"HIL_SENSOR/HIL_GPS to the flight controller on UDP {HIL_PORT} (it listens), "
                     f"braking torques back in HIL_ACTUATOR_CONTROLS, ground truth and SIM_* "
                     f"parameters on its own stream to UDP {TRUTH_PORT}.")
-    source = p.add_mutually_exclusive_group()
-    source.add_argument("--scenario", metavar="FILE",
-                        help="scenario file: its vehicle parameters and initial pitch reference")
-    source.add_argument("--params", metavar="FILE", help="parameter file (TOML)")
-    p.add_argument("--beta", type=float, metavar="DEG",
-                   help="trim pitch (default: the scenario's initial reference, else 4.5)")
+    p.add_argument("--version", action="version", version=f"autogyro-sitl {__version__}")
+    p.add_argument("--params", metavar="FILE",
+                   help="vehicle parameter file (TOML; `autogyro params` lists every key)")
+    p.add_argument("--faults", metavar="FILE",
+                   help="vehicle faults to inject: a TOML file of [[faults]] tables, as in a "
+                        "scenario (brake_stuck, brake_dead, sensor_stuck, sensor_dropout, "
+                        "gps_outage, gust)")
+    p.add_argument("--beta", type=float, default=4.5, metavar="DEG",
+                   help="trim pitch, deg (default 4.5)")
     p.add_argument("--speed", type=_speed, default=1.0, metavar="N|max",
                    help="1 = real time (default), N = N x real time, max = as fast as the "
                         "flight controller answers")
@@ -74,17 +80,10 @@ def _write_trim(path: str, start) -> None:
         "x": start.x.tolist()}) + "\n")
 
 
-def _initial(args) -> tuple[VehicleParams, float, tuple]:
-    """Parameters, trim pitch and vehicle faults."""
-    if args.scenario:
-        from gcs_tools.offline import SIGNALS  # the scenario format lives with the runner
-        from gcs_tools.scenario import load_scenario
-
-        scenario = load_scenario(args.scenario, SIGNALS)
-        beta = args.beta if args.beta is not None else scenario.beta_ref_deg
-        return scenario.params, beta, scenario.faults
+def _initial(args) -> tuple[VehicleParams, tuple]:
+    """Parameters and vehicle faults."""
     params = load_params(args.params) if args.params else VehicleParams()
-    return params, args.beta if args.beta is not None else 4.5, ()
+    return params, load_faults(args.faults) if args.faults else ()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,8 +93,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ParameterError(f"--instance {args.instance}: must be in [0, 100]")
         if not 0.1 <= args.dt_ms <= 20.0:
             raise ParameterError(f"--dt-ms {args.dt_ms}: must be in [0.1, 20]")
-        params, beta, faults = _initial(args)
-        start = trim(params, beta)
+        params, faults = _initial(args)
+        start = trim(params, args.beta)
         options = SitlOptions(speed=args.speed, seed=args.seed, dt_s=args.dt_ms / 1000.0,
                               hil_port=instance_port(HIL_PORT, args.instance, args.hil_port),
                               truth_port=instance_port(TRUTH_PORT, args.instance,
@@ -104,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
                               lockstep_timeout_s=args.lockstep_timeout,
                               duration_s=args.duration, faults=faults)
         sitl = Sitl(params, start.x, options, brakes_nm=start.brakes_nm)
-    except (ParameterError, TrimError, PortInUseError, ValueError) as err:
+    except (ParameterError, FaultError, TrimError, PortInUseError, ValueError) as err:
         print(f"autogyro-sitl: error: {err}", file=sys.stderr)
         return 2
     install_signal_handlers(sitl)

@@ -17,8 +17,8 @@ import time
 
 import numpy as np
 
-from .hil import encode_controls
-from .link import LOOPBACK, MavlinkEndpoint, mavlink
+from mavlink_io.hil import encode_controls
+from mavlink_io.endpoint import LOOPBACK, MavlinkEndpoint, mavlink
 
 BASE_BRAKES_NM = np.array([-0.41, 0.0, -0.21, -0.21])  # near the trim's steady braking
 PITCH_RATE_GAIN = 2.0  # Nm per rad/s of pitch rate on rotor A

@@ -30,31 +30,26 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink
+from mavlink_io.hil import decode_controls, hil_gps, hil_sensor, instruments, state_quaternion
+from mavlink_io.identity import (HIL_PORT, INSTRUMENTS_HZ, LOOPBACK, SITL_COMPONENT_ID, SPIN_S,
+                                 SYSTEM_ID, TRUTH_PORT, TRUTH_QUATERNION_HZ)
+
 from . import vehicle_faults
-from .hil import decode_controls, hil_gps, hil_sensor, instruments, state_quaternion
-from .link import LOOPBACK, MavlinkEndpoint, mavlink
 from .model.model import DivergenceError, Model, StepResult
 from .model.packing import wind_vector
-from .model.turbulence import WindField
 from .model.params import VehicleParams
+from .model.turbulence import WindField
 from .pacing import Pacer
-from .sensors.params import SensorParams
-from .sensors.suite import SensorSuite
+from .sensors.registry import SensorParams
+from .sensors.suite import SensorSuite, hil_sensor_values
 from .truth import truth_from_step
 from .truth_stream import TruthStream
-
-SITL_COMPONENT_ID = 51  # not 1: the flight controller is component 1 to ground stations
-HIL_PORT = 4560
-TRUTH_PORT = 14560
-INSTANCE_PORT_STEP = 10
-TRUTH_QUATERNION_HZ = 50.0
-INSTRUMENTS_HZ = 10.0  # the rotor tachometers and the tether load cell (hil.instruments)
-SPIN_S = 0.002  # lockstep answers usually come within this; polled without sleeping
 
 
 @dataclass(frozen=True)
 class SitlOptions:
-    """Final values: the command line turns --instance into ports (instance_port)."""
+    """Final values: the command line turns --instance into ports (identity.instance_port)."""
 
     speed: float | None = 1.0  # None = as fast as possible
     seed: int = 0
@@ -66,13 +61,7 @@ class SitlOptions:
     lockstep_timeout_s: float = 1.0
     free_run: bool = False
     duration_s: float | None = None
-    faults: tuple = ()  # vehicle_faults.VehicleFault, from the scenario
-
-
-
-def instance_port(base: int, instance: int, explicit: int | None = None) -> int:
-    """An explicitly given port as is; otherwise the default moved by 10 per instance."""
-    return explicit if explicit is not None else base + INSTANCE_PORT_STEP * instance
+    faults: tuple = ()  # vehicle_faults.VehicleFault (the --faults file)
 
 
 @dataclass
@@ -119,10 +108,10 @@ class Sitl:
         self.rng = np.random.default_rng(options.seed)
         self.sensor_state = self.suite.initial_state(self.rng)
         self.hil = MavlinkEndpoint(bind_port=options.hil_port, bind_host=options.host,
-                                   system_id=1, component_id=SITL_COMPONENT_ID,
+                                   system_id=SYSTEM_ID, component_id=SITL_COMPONENT_ID,
                                    what="SITL HIL link", option="--instance or --hil-port")
         self.truth_link = MavlinkEndpoint(remote=(options.host, options.truth_port),
-                                          bind_host=options.host, system_id=1,
+                                          bind_host=options.host, system_id=SYSTEM_ID,
                                           component_id=SITL_COMPONENT_ID)
         env = params.environment
         self.stream = TruthStream(self.truth_link, env.wind_speed_m_per_s, env.wind_direction_deg,
@@ -221,16 +210,19 @@ class Sitl:
     # --- the HIL link -------------------------------------------------------------------------
     def _sensor_packets(self, time_usec: int, frame) -> list[bytes]:
         mav = self.hil.mav
-        packets = [hil_sensor(mav, time_usec, frame, self.sensor_state).pack(mav)]
+        values = hil_sensor_values(frame, self.sensor_state)
+        packets = [hil_sensor(mav, time_usec, values, frame.fields_updated).pack(mav)]
         if frame.gps is not None:
             packets.append(hil_gps(mav, time_usec, frame.gps).pack(mav))
         t = self.truth.t_s
         if t + 1e-9 >= self._next_quaternion:
             self._next_quaternion = t + 1.0 / TRUTH_QUATERNION_HZ
-            packets.append(state_quaternion(mav, time_usec, self.truth, self._home()).pack(mav))
+            packets.append(state_quaternion(mav, time_usec, self.truth, self._home(),
+                                            self.params.environment.gravity_m_per_s2).pack(mav))
         if t + 1e-9 >= self._next_instruments:
             self._next_instruments = t + 1.0 / INSTRUMENTS_HZ
-            packets.extend(m.pack(mav) for m in instruments(mav, time_usec, self.truth))
+            packets.extend(m.pack(mav) for m in instruments(
+                mav, time_usec, self.truth.rotor_speeds_rad_s, self.truth.tether_tension_n))
         if t + 1e-9 >= self._next_hil_heartbeat:
             self._next_hil_heartbeat = t + 1.0
             packets.append(self._heartbeat().pack(mav))

@@ -2,7 +2,7 @@
 
 (ArduPilot's SIM_Aircraft pattern: the vehicle's update fills one truth struct; sensors sample
 it, add their errors and never touch the model.) Everything is in the model's frames; the
-MAVLink-facing code converts with `sitl.conventions`.
+MAVLink-facing code converts with `mavlink_io.conventions`.
 """
 
 from __future__ import annotations
@@ -64,9 +64,9 @@ class Truth:
 def truth_from_step(step: StepResult, wind, brakes) -> Truth:
     x = step.x
     q = x[: layout.N_Q]
-    rows, _, omega, _ = frame_angular(q, x[layout.N_Q:])  # the model's own kinematics
+    rows, _, omega, _ = frame_angular(q, layout.q_dot_of(x))  # the model's own kinematics
     c_f = np.array(rows)
-    return Truth(step.t, x, x[layout.POSITION].copy(), x[layout.N_Q:layout.N_Q + 3].copy(),
-                 step.x_dot[layout.N_Q:layout.N_Q + 3].copy(), c_f,
+    return Truth(step.t, x, x[layout.POSITION].copy(), x[layout.VELOCITY].copy(),
+                 step.x_dot[layout.VELOCITY].copy(), c_f,
                  c_f @ np.array(omega), q[layout.ATTITUDE].copy(), step.outputs,
                  np.asarray(wind, dtype=float), np.asarray(brakes, dtype=float))

@@ -1,13 +1,14 @@
 """The SITL's own MAVLink stream: ground truth out, SIM_* parameters in.
 
 Out, to the logger / scenario runner (and to whoever has talked to this port): HEARTBEAT 1 Hz;
-ATTITUDE and LOCAL_POSITION_NED in MAVLink's convention (MODEL.md §8); GLOBAL_POSITION_INT;
+ATTITUDE and LOCAL_POSITION_NED in MAVLink's convention (docs/model.md, MAVLink frames); GLOBAL_POSITION_INT;
 NAMED_VALUE_FLOAT for rotor speeds, thrusts, torques, mu, powers, brakes and tether tension.
 In: the parameter protocol for the environment, so a scenario or a person can change it mid-run:
     SIM_WIND_SPD  wind speed, m/s (0..60)
     SIM_WIND_DIR  direction the wind comes FROM, deg clockwise from north (meteorological;
                   0 = from the north, which is the model's wind along +X since north = -X)
-Out-of-range, non-finite or unknown PARAM_SETs are answered with the unchanged value.
+Out-of-range or non-finite PARAM_SETs are answered with the unchanged value, unknown names not
+at all (mavlink_io.parameters serves the protocol).
 """
 
 from __future__ import annotations
@@ -15,8 +16,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from . import conventions
-from .link import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io import conventions
+from mavlink_io.conventions import model_direction_deg, wind_from_direction_deg
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink
+from mavlink_io.identity import HOME
+from mavlink_io.parameters import ParameterServer
+
 from .truth import Truth
 
 SIM_PARAMS = {"SIM_WIND_SPD": (0.0, 60.0), "SIM_WIND_DIR": (-360.0, 360.0)}
@@ -30,28 +35,48 @@ class StreamRates:
     heartbeat_hz: float = 1.0
 
 
-def wind_from_direction_deg(model_direction_deg: float) -> float:
-    """SIM_WIND_DIR (from, clockwise from north) of the model's toward-angle from +X to +Y."""
-    return (-model_direction_deg) % 360.0
+class SimParameters:
+    """The SIM_* table (a mavlink_io.parameters.ParameterTable)."""
 
+    def __init__(self, wind_speed: float, wind_direction_deg: float):
+        self.values = {"SIM_WIND_SPD": wind_speed,
+                       "SIM_WIND_DIR": wind_from_direction_deg(wind_direction_deg)}
 
-def model_direction_deg(wind_from_deg: float) -> float:
-    return -wind_from_deg
+    @property
+    def names(self) -> list[str]:
+        return list(self.values)
+
+    def get(self, name: str) -> float:
+        return float(self.values[name])
+
+    def set(self, name: str, value: float) -> bool:
+        low, high = SIM_PARAMS[name]
+        if not low <= value <= high:
+            return False
+        self.values[name] = value
+        return True
 
 
 class TruthStream:
     """Publishes truth at its rates; answers the parameter protocol for SIM_* parameters."""
 
     def __init__(self, endpoint: MavlinkEndpoint, wind_speed: float, wind_direction_deg: float,
-                 rates: StreamRates = StreamRates(), home=(28.6024, -81.2001, 30.0)):
+                 rates: StreamRates = StreamRates(), home=HOME):
         self.endpoint = endpoint
         self.rates = rates
         self.home = home
-        self.values = {"SIM_WIND_SPD": wind_speed,
-                       "SIM_WIND_DIR": wind_from_direction_deg(wind_direction_deg)}
+        self.parameters = SimParameters(wind_speed, wind_direction_deg)
+        self.server = ParameterServer(endpoint, self.parameters)
         self.listeners: set = set()
         self._next = {"attitude": 0.0, "position": 0.0, "values": 0.0, "heartbeat": 0.0}
-        self.rejected_param_sets = 0
+
+    @property
+    def rejected_param_sets(self) -> int:
+        return self.server.refused_sets
+
+    @property
+    def values(self) -> dict[str, float]:
+        return self.parameters.values
 
     @property
     def wind(self) -> tuple[float, float]:
@@ -108,39 +133,12 @@ class TruthStream:
                 due.append(mav.named_value_float_encode(boot_ms, name.encode(), float(value)))
         return due
 
-    def handle(self, messages) -> dict:
-        """Answers parameter messages; returns the SIM_* values that changed."""
-        changed = {}
+    def handle(self, messages) -> list[str]:
+        """Answers parameter messages; returns the SIM_* parameters that changed."""
+        changed = []
         for msg, address, _ in messages:
             self.listeners.add(address)
-            kind = msg.get_type()
-            if kind == "PARAM_REQUEST_LIST":
-                for index, name in enumerate(self.values):
-                    self._param_value(name, index, address)
-            elif kind == "PARAM_REQUEST_READ":
-                name = mavlink_text(msg.param_id)
-                names = list(self.values)
-                if msg.param_index >= 0 and msg.param_index < len(names) and not name:
-                    name = names[msg.param_index]
-                if name in self.values:
-                    self._param_value(name, names.index(name), address)
-            elif kind == "PARAM_SET":
-                name = mavlink_text(msg.param_id)
-                if name not in self.values:
-                    self.rejected_param_sets += 1
-                    continue
-                low, high = SIM_PARAMS[name]
-                value = float(msg.param_value)
-                if math.isfinite(value) and low <= value <= high:
-                    self.values[name] = value
-                    changed[name] = value
-                else:
-                    self.rejected_param_sets += 1
-                self._param_value(name, list(self.values).index(name), address)
+            name = self.server.handle(msg, address)
+            if name is not None:
+                changed.append(name)
         return changed
-
-    def _param_value(self, name: str, index: int, address) -> None:
-        msg = self.endpoint.mav.param_value_encode(name.encode(), float(self.values[name]),
-                                                   mavlink.MAV_PARAM_TYPE_REAL32,
-                                                   len(self.values), index)
-        self.endpoint.send(msg, address)

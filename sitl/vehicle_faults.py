@@ -1,5 +1,6 @@
-"""Vehicle faults a scenario can inject (its [[faults]] tables), applied by the SITL and, for
-those that exist there, by the offline runner. Pure functions of the fault list and the time.
+"""Vehicle faults (a scenario's [[faults]] tables, or the SITL's --faults file), defined and
+parsed here, applied by the SITL and, for those that exist there, by the offline runner. Pure
+functions of the fault list and the time.
 
     brake_stuck     rotor's brake holds torque_nm whatever is commanded
     brake_dead      rotor's brake applies nothing (u = 0)
@@ -9,20 +10,31 @@ those that exist there, by the offline runner. Pure functions of the fault list 
     gust            the mean wind rises by speed_m_s along its direction
 Each starts at t_s and lasts duration_s (for ever if not given). Draws from the sensor
 generator are not changed by a fault, so everything but the faulty part stays as it was.
+A new kind: its entry in KINDS (keys and description) and where it acts, both in this file
+(plus the SITL or offline runner if it acts on something they do not pass here yet).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .sensors.schedule import BARO_BITS, IMU_BITS, MAG_BITS
+from mavlink_io.identity import ROTOR_NAMES
+from mavlink_io.sensors import BY_NAME, HIL_SENSOR_SPECS
 
-KINDS = ("brake_stuck", "brake_dead", "sensor_stuck", "sensor_dropout", "gps_outage", "gust")
-SENSORS = {"imu": IMU_BITS, "magnetometer": MAG_BITS, "barometer": BARO_BITS}
-ROTORS = ("A", "B", "D", "E")
+from .sensors.suite import SensorFrame
+
+FAULT_SENSORS = tuple(s.name for s in HIL_SENSOR_SPECS)  # what sensor_stuck/dropout may name
+FOREVER_S = 1e9
+
+
+class FaultError(ValueError):
+    """A fault table is invalid; the message names the field and what is allowed."""
 
 
 @dataclass(frozen=True)
@@ -39,14 +51,108 @@ class VehicleFault:
         return self.t_s - 1e-9 <= t < self.t_s + self.duration_s - 1e-9
 
     def describe(self) -> str:
-        what = {"brake_stuck": f"brake {ROTORS[self.rotor or 0]} stuck at {self.torque_nm:g} Nm",
-                "brake_dead": f"brake {ROTORS[self.rotor or 0]} dead",
-                "sensor_stuck": f"{self.sensor} stuck", "sensor_dropout": f"{self.sensor} out",
-                "gps_outage": "GPS outage", "gust": f"gust +{self.speed_m_s:g} m/s"}[self.kind]
-        span = "" if math.isinf(self.duration_s) else f" for {self.duration_s:g} s"
-        return f"fault: {what}{span}"
+        span = "" if self.duration_s >= FOREVER_S else f" for {self.duration_s:g} s"
+        return f"fault: {KINDS[self.kind].describe(self)}{span}"
+
+    def table(self) -> dict[str, Any]:
+        """The fault as a [[faults]] table (what parse_fault reads back)."""
+        out: dict[str, Any] = {"kind": self.kind, "t_s": self.t_s}
+        if self.duration_s < FOREVER_S:
+            out["duration_s"] = self.duration_s
+        for key in KINDS[self.kind].keys:
+            value = getattr(self, key)
+            out[key] = ROTOR_NAMES[value] if key == "rotor" else value
+        return out
 
 
+@dataclass(frozen=True)
+class FaultKind:
+    keys: tuple[str, ...]  # what a table of this kind must give besides t_s (and duration_s)
+    describe: Callable[[VehicleFault], str]
+
+
+KINDS = {
+    "brake_stuck": FaultKind(("rotor", "torque_nm"),
+                             lambda f: f"brake {ROTOR_NAMES[f.rotor]} stuck at {f.torque_nm:g} Nm"),
+    "brake_dead": FaultKind(("rotor",), lambda f: f"brake {ROTOR_NAMES[f.rotor]} dead"),
+    "sensor_stuck": FaultKind(("sensor",), lambda f: f"{f.sensor} stuck"),
+    "sensor_dropout": FaultKind(("sensor",), lambda f: f"{f.sensor} out"),
+    "gps_outage": FaultKind((), lambda f: "GPS outage"),
+    "gust": FaultKind(("speed_m_s",), lambda f: f"gust +{f.speed_m_s:g} m/s"),
+}
+
+
+# --- parsing ------------------------------------------------------------------------------
+def _number(where: str, value: Any, low: float, high: float, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FaultError(f"{where} = {value!r}: expected a number ({unit})")
+    if not math.isfinite(value) or not low <= value <= high:
+        raise FaultError(f"{where} = {value!r} {unit} is out of range [{low:g}, {high:g}]")
+    return float(value)
+
+
+def _choice(where: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise FaultError(f"{where} = {value!r}; one of {', '.join(allowed)}")
+    return value
+
+
+def parse_fault(where: str, raw: Any, duration_s: float = FOREVER_S) -> VehicleFault:
+    """One [[faults]] table, validated; `where` names it in errors."""
+    if not isinstance(raw, Mapping):
+        raise FaultError(f"{where} must be a table")
+    kind = raw.get("kind")
+    if kind not in KINDS:
+        raise FaultError(f"{where} kind = {kind!r}; allowed: {', '.join(KINDS)}")
+    needed = KINDS[kind].keys
+    allowed = ["t_s", "kind", "duration_s", *needed]
+    unknown = sorted(set(raw) - set(allowed))
+    if unknown:
+        raise FaultError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
+    missing = [k for k in ("t_s", *needed) if k not in raw]
+    if missing:
+        raise FaultError(f"{where} ({kind}): missing {', '.join(missing)}")
+    values: dict[str, Any] = {
+        "t_s": _number(f"{where} t_s", raw["t_s"], 0.0, duration_s, "s"),
+        "duration_s": _number(f"{where} duration_s", raw.get("duration_s", FOREVER_S), 1e-3,
+                              FOREVER_S, "s")}
+    if "rotor" in needed:
+        values["rotor"] = ROTOR_NAMES.index(_choice(f"{where} rotor", raw["rotor"], ROTOR_NAMES))
+    if "torque_nm" in needed:
+        values["torque_nm"] = _number(f"{where} torque_nm", raw["torque_nm"], -1.0, 0.0, "Nm")
+    if "sensor" in needed:
+        values["sensor"] = _choice(f"{where} sensor", raw["sensor"], FAULT_SENSORS)
+    if "speed_m_s" in needed:
+        values["speed_m_s"] = _number(f"{where} speed_m_s", raw["speed_m_s"], -30.0, 40.0, "m/s")
+    return VehicleFault(kind, **values)
+
+
+def parse_faults(tables: Any, duration_s: float = FOREVER_S) -> tuple[VehicleFault, ...]:
+    if not isinstance(tables, list):
+        raise FaultError("faults must be an array of tables ([[faults]])")
+    return tuple(parse_fault(f"[[faults]] #{i + 1}", raw, duration_s)
+                 for i, raw in enumerate(tables))
+
+
+def load_faults(path: str | Path) -> tuple[VehicleFault, ...]:
+    """A TOML file of [[faults]] tables (what `autogyro-sitl --faults` reads)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as err:
+        raise FaultError(f"fault file {path}: cannot read it ({err})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise FaultError(f"fault file {path}: not valid TOML ({err})") from None
+    unknown = sorted(set(data) - {"faults"})
+    if unknown:
+        raise FaultError(f"fault file {path}: unknown key {unknown[0]!r}; allowed: faults")
+    try:
+        return parse_faults(data.get("faults", []))
+    except FaultError as err:
+        raise FaultError(f"fault file {path}: {err}") from None
+
+
+# --- acting --------------------------------------------------------------------------------
 def brakes(faults, t: float, u: np.ndarray) -> np.ndarray:
     """The torques the rotors feel: the commanded ones, but where a brake is faulty."""
     out = np.array(u, dtype=float)
@@ -66,23 +172,23 @@ def gps_outage(faults, t: float) -> bool:
     return any(f.kind == "gps_outage" and f.active(t) for f in faults)
 
 
-def sensor_frame(faults, t: float, frame, frozen: dict):
+def sensor_frame(faults, t: float, frame: SensorFrame, frozen: dict):
     """The frame as the faulty sensors report it; `frozen` keeps the readings at a stuck
     sensor's onset (returned updated)."""
     frozen = dict(frozen)
+    readings, bits = dict(frame.readings), frame.fields_updated
     for f in faults:
         if f.kind not in ("sensor_stuck", "sensor_dropout") or not f.active(t):
             if f.kind == "sensor_stuck":
                 frozen.pop(f.sensor, None)
             continue
-        reading = getattr(frame, f.sensor)
         if f.kind == "sensor_dropout":
-            frame = replace(frame, **{f.sensor: None},
-                            fields_updated=frame.fields_updated & ~SENSORS[f.sensor])
-        elif reading is not None:
-            frozen.setdefault(f.sensor, reading)
-            frame = replace(frame, **{f.sensor: frozen[f.sensor]})
-    return frame, frozen
+            readings[f.sensor] = None
+            bits &= ~BY_NAME[f.sensor].bits
+        elif readings[f.sensor] is not None:
+            frozen.setdefault(f.sensor, readings[f.sensor])
+            readings[f.sensor] = frozen[f.sensor]
+    return SensorFrame(frame.k, frame.t_s, bits, readings), frozen
 
 
 def onsets(faults, t_previous: float, t: float) -> list[str]:

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from sitl.link import free_udp_ports
+from mavlink_io.endpoint import free_udp_ports
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -9,8 +9,8 @@ import time
 import numpy as np
 import pytest
 
-from sitl import conventions
-from sitl.link import MavlinkEndpoint
+from mavlink_io import conventions
+from mavlink_io.endpoint import MavlinkEndpoint
 from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
 
 

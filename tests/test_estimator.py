@@ -9,7 +9,7 @@ from scipy.stats import chi2
 
 from flight_controller.attitude import AttitudeGains, control, initial_integrators
 from flight_controller.estimator import NavigationEkf
-from sitl import conventions
+from mavlink_io import conventions
 from sitl.model.model import Model
 from sitl.model.params import VehicleParams
 from sitl.model.trim import trim

@@ -4,7 +4,7 @@
 import json
 import time
 
-from sitl.link import MavlinkEndpoint
+from mavlink_io.endpoint import MavlinkEndpoint
 from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
 
 FLOOD_S = 6.0

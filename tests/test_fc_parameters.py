@@ -4,13 +4,13 @@ from types import SimpleNamespace
 
 import pytest
 
-from flight_controller.attitude import AttitudeGains
+from flight_controller.autopilot import Autopilot
 from flight_controller.parameters import REFERENCE_LIMITS_DEG, ParameterTable
 
 
 def _fc():
     face = SimpleNamespace(gcs_timeout_s=5.0, reference_limits_deg=dict(REFERENCE_LIMITS_DEG))
-    return SimpleNamespace(gains=AttitudeGains(), control_rate_hz=100.0, face=face)
+    return SimpleNamespace(autopilot=Autopilot(rate_hz=100.0), face=face)
 
 
 @pytest.fixture()
@@ -29,7 +29,7 @@ def test_every_gain_limit_and_rate_is_a_parameter(table):
 
 
 def test_rates_and_reference_limits_are_checked(table):
-    assert table.set("CTRL_RATE_HZ", 50.0) and table.fc.control_rate_hz == 50.0
+    assert table.set("CTRL_RATE_HZ", 50.0) and table.fc.autopilot.rate_hz == 50.0
     assert not table.set("CTRL_RATE_HZ", 0.0) and not table.set("CTRL_RATE_HZ", 1000.0)
     assert table.set("REF_BETA_MAX", 9.0) and table.fc.face.reference_limits_deg["beta"] == \
         (0.0, 9.0)
@@ -43,7 +43,7 @@ def test_out_of_range_nan_unknown_and_inconsistent_are_refused(table):
     assert not table.set("NOT_A_PARAM", 1.0)
     assert not table.set("U_MIN_NM", 0.0)  # would not be below u_max = 0
     assert table.get("KP_BETA") == 100.0 and table.get("U_MIN_NM") == -1.0
-    assert table.set("KI_CHI", 3.5) and table.fc.gains.ki_chi == 3.5
+    assert table.set("KI_CHI", 3.5) and table.fc.autopilot.attitude_gains.ki_chi == 3.5
 
 
 def test_save_and_load_round_trip(table, tmp_path):

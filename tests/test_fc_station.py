@@ -9,8 +9,8 @@ import time
 
 import pytest
 
-from sitl import conventions
-from sitl.link import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io import conventions
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
 N_PARAMS = 16

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gcs_tools.faults.hostile import KINDS, HostileStream
-from sitl.link import MavlinkEndpoint, mavlink_text
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
 PER_PORT = 2500

@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from sitl.link import MavlinkEndpoint, mavlink_text
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink_text
 from tests.sitl_harness import ROOT, finish, free_ports, start_fc, start_sitl
 
 FC_ARGS = ("--initial-brakes=-0.41,-0.21", "--idle-exit", "4")

@@ -22,7 +22,7 @@ def test_paper_scenario_is_the_papers_experiment():
     assert s.params.environment.wind_speed_m_per_s == 10.0
     assert s.beta_ref_deg == 4.5 and s.duration_s == 4000.0
     assert [(a.t_s, a.changes) for a in s.actions] == [(2000.0, {"beta_ref_deg": 5.0})]
-    assert s.gains.kp_beta == 100.0 and s.steps_per_control == 1
+    assert s.gains["attitude"].kp_beta == 100.0 and s.steps_per_control == 1
 
 
 BASE = {"name": "t", "duration_s": 100.0}

@@ -8,7 +8,7 @@ from dataclasses import FrozenInstanceError, replace
 import numpy as np
 import pytest
 
-from sitl.conventions import euler_from_model
+from mavlink_io.conventions import euler_from_model
 from sitl.model.kinematics import frame_rotation
 from sitl.sensors import (BARO_BITS, IMU_BITS, MAG_BITS, BarometerParams, GpsParams, ImuParams,
                           ImuState, MagnetometerParams, ParameterError, SensorParams,
@@ -384,8 +384,8 @@ def test_suite_frames_follow_the_schedule_and_hold_last_values():
     for f in frames:
         assert f.fields_updated == ((IMU_BITS if f.imu else 0) | (MAG_BITS if f.magnetometer else 0)
                                     | (BARO_BITS if f.barometer else 0))
-    assert state.last_imu is frames[-1].imu
-    assert state.last_gps is [f.gps for f in frames if f.gps][-1]
+    assert state.last["imu"] is frames[-1].imu
+    assert state.last["gps"] is [f.gps for f in frames if f.gps][-1]
     assert frames[0].barometer.pressure_altitude_m == pytest.approx(130.0, abs=1.0)
 
 
@@ -394,7 +394,8 @@ def test_same_seed_gives_bitwise_identical_frames_and_different_seeds_differ():
     b, state_b = run_suite(seed=42)
     c, _ = run_suite(seed=43)
     assert np.array_equal(flatten(a), flatten(b))
-    assert np.array_equal(state_a.imu.accel_bias_frd_m_s2, state_b.imu.accel_bias_frd_m_s2)
+    assert np.array_equal(state_a.states["imu"].accel_bias_frd_m_s2,
+                          state_b.states["imu"].accel_bias_frd_m_s2)
     assert not np.array_equal(flatten(a), flatten(c))
 
 

@@ -10,8 +10,8 @@ import time
 
 import pytest
 
-from sitl import signing
-from sitl.link import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io import signing
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc
 
 PASSPHRASE = "tethered autogyro"

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from sitl.link import MavlinkEndpoint
+from mavlink_io.endpoint import MavlinkEndpoint
 from tests.sitl_harness import finish, free_ports, run_pair, start_minimal_fc, start_sitl
 
 DURATION = "2"  # simulated seconds: 500 lockstep steps at 250 Hz
@@ -159,7 +159,7 @@ def test_sigterm_stops_cleanly(tmp_path):
 def test_hil_messages_and_clamped_controls(tmp_path):
     """A flight controller written here (real socket) sees the whole HIL surface; answering
     with out-of-range controls gets them clamped, counted, and reported once."""
-    from sitl.hil import encode_controls
+    from mavlink_io.hil import encode_controls
 
     hil, truth = free_ports(2)
     fc = MavlinkEndpoint(remote=("127.0.0.1", hil), system_id=1, component_id=1)
@@ -198,7 +198,7 @@ def test_hil_messages_and_clamped_controls(tmp_path):
 
 
 def test_instance_offsets_every_default_port():
-    from sitl.process import HIL_PORT, TRUTH_PORT, instance_port
+    from mavlink_io.identity import HIL_PORT, TRUTH_PORT, instance_port
 
     assert instance_port(HIL_PORT, 3) == 4590 and instance_port(TRUTH_PORT, 3) == 14590
     assert instance_port(HIL_PORT, 3, explicit=5000) == 5000  # an explicit port is exact
@@ -212,7 +212,7 @@ def test_help_explains_and_bad_options_are_refused():
 
     help_text = subprocess.run([sys.executable, "-m", "sitl", "--help"], cwd=ROOT,
                                capture_output=True, text=True).stdout
-    for option in ("--speed", "--instance", "--seed", "--free-run", "--scenario", "--params"):
+    for option in ("--speed", "--instance", "--seed", "--free-run", "--faults", "--params"):
         assert option in help_text
     bad = subprocess.run([sys.executable, "-m", "sitl", "--speed", "0"], cwd=ROOT,
                          capture_output=True, text=True)

@@ -34,14 +34,14 @@ def test_brake_faults_override_the_command_only_while_active():
 
 
 def test_sensor_faults_drop_or_freeze_the_reading():
-    frame = SensorFrame(0, 1.0, 0x1FFF, imu="imu1", magnetometer="mag1", barometer="baro1",
-                        gps=None)
+    frame = SensorFrame(0, 1.0, 0x1FFF, dict(imu="imu1", magnetometer="mag1", barometer="baro1",
+                                             gps=None))
     faults = (vf.VehicleFault("sensor_dropout", 0.0, sensor="imu"),
               vf.VehicleFault("sensor_stuck", 0.0, sensor="magnetometer"))
     out, frozen = vf.sensor_frame(faults, 1.0, frame, {})
     assert out.imu is None and not out.fields_updated & 0x3F and out.fields_updated & 0x1C0
-    later = SensorFrame(1, 1.1, 0x1FFF, imu="imu2", magnetometer="mag2", barometer="baro2",
-                        gps=None)
+    later = SensorFrame(1, 1.1, 0x1FFF, dict(imu="imu2", magnetometer="mag2", barometer="baro2",
+                                             gps=None))
     out, frozen = vf.sensor_frame(faults, 1.1, later, frozen)
     assert out.magnetometer == "mag1" and out.barometer == "baro2"
     assert vf.gps_outage((vf.VehicleFault("gps_outage", 5.0, 1.0),), 5.5)

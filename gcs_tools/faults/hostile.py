@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from sitl.link import mavlink
+from mavlink_io.endpoint import mavlink
 
 KINDS = ("noise", "truncated", "bad_crc", "unknown_id", "non_finite", "wrong_target", "replay")
 BAD_FLOATS = (math.nan, math.inf, -math.inf, 1e38, -1e38)

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-ROTOR_NAMES = ("A", "B", "D", "E")
+from mavlink_io.identity import ROTOR_NAMES  # the vehicle's identity, defined once
+
 N_ROTORS = 4
 BLADES_PER_ROTOR = 4
 N_FRAME = 6  # x_c, y_c, z_c, xi, beta, chi
@@ -19,8 +20,10 @@ N_Q = N_FRAME + N_ROTORS * N_PER_ROTOR  # 26
 N_X = 2 * N_Q  # 52
 
 X_C, Y_C, Z_C, XI, BETA, CHI = range(N_FRAME)
-POSITION = slice(0, 3)
-ATTITUDE = slice(3, 6)
+POSITION = slice(0, 3)  # x_c, y_c, z_c in q (and in x)
+ATTITUDE = slice(3, 6)  # xi, beta, chi in q (and in x)
+VELOCITY = slice(N_Q, N_Q + 3)  # x_c_dot, y_c_dot, z_c_dot in x
+FRAME_RATES = slice(N_Q, N_Q + N_FRAME)  # the frame's six coordinate rates in x
 
 #: Spin direction sigma_i: longitudinal rotors (A, B) turn with psi_dot > 0, lateral (D, E) < 0.
 SPIN_SIGN = np.array([1.0, 1.0, -1.0, -1.0])
@@ -37,6 +40,7 @@ def theta_index(rotor: int, blade: int) -> int:
 
 
 PSI = np.array([psi_index(i) for i in range(N_ROTORS)])
+PSI_DOT = N_Q + PSI  #: indices in x of the four rotor speeds psi_dot
 THETA = np.array([[theta_index(i, n) for n in range(BLADES_PER_ROTOR)] for i in range(N_ROTORS)])
 
 

@@ -192,6 +192,12 @@ def params_from_dict(data: Mapping[str, Any], base: VehicleParams | None = None)
     return replace(base, **changes)
 
 
+def params_to_dict(params: VehicleParams) -> dict[str, dict[str, Any]]:
+    """{section: {key: value}}: what params_from_dict reads back to the same parameters."""
+    return {section: {f.name: getattr(getattr(params, section), f.name) for f in fields(cls)}
+            for section, cls in SECTIONS.items()}
+
+
 def load_params(path: str | Path) -> VehicleParams:
     """Reads a TOML parameter file; any section or key may be omitted (defaults apply)."""
     path = Path(path)

@@ -26,7 +26,7 @@ def representative_state(params: VehicleParams | None = None, *, beta_deg: float
     x[layout.Z_C] = distance * math.sin(math.radians(elevation_deg))
     x[layout.BETA] = math.radians(beta_deg)
     x[layout.THETA.ravel()] = math.radians(coning_deg)
-    x[layout.N_Q + layout.PSI] = layout.SPIN_SIGN * rotor_speed_rad_s
+    x[layout.PSI_DOT] = layout.SPIN_SIGN * rotor_speed_rad_s
     return x
 
 
@@ -38,6 +38,6 @@ def random_states(rng: np.random.Generator, n: int, *, angle_rad: float = 0.3,
     x[:, layout.POSITION] = rng.uniform(-50.0, 50.0, (n, 3)) + np.array([0.0, 0.0, 100.0])
     x[:, layout.PSI] = rng.uniform(-math.pi, math.pi, (n, layout.N_ROTORS))
     x[:, layout.N_Q:] = rng.uniform(-rate_rad_s, rate_rad_s, (n, layout.N_Q))
-    x[:, layout.N_Q + layout.PSI] = layout.SPIN_SIGN * rotor_speed_rad_s * rng.uniform(
+    x[:, layout.PSI_DOT] = layout.SPIN_SIGN * rotor_speed_rad_s * rng.uniform(
         0.8, 1.2, (n, layout.N_ROTORS))
     return x

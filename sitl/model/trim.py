@@ -77,7 +77,7 @@ def _held_rotor_state(params: VehicleParams, beta: float, heading: float, wind: 
     x[layout.BETA] = beta
     x[layout.CHI] = heading
     tip_speed = max(wind, 1.0) / 0.2  # mu ~ 0.2 starts the rotors above their stall speed
-    x[layout.N_Q + layout.PSI] = layout.SPIN_SIGN * tip_speed / params.rotor.tip_radius_m
+    x[layout.PSI_DOT] = layout.SPIN_SIGN * tip_speed / params.rotor.tip_radius_m
     x[layout.THETA.ravel()] = math.radians(3.0)
     return x
 
@@ -114,7 +114,7 @@ def _revolution_average(free_model: Model, held: Model, x, u, wind_vec, dt):
     revolutions of all four; a plain mean then leaks their blade-passage harmonics (several
     Nm in yaw) into the result as a slow beat of ~0.1 Nm. The Hann taper suppresses that
     leakage by orders of magnitude and is exact for a constant."""
-    omega = abs(x[layout.N_Q + layout.PSI[0]])
+    omega = abs(x[layout.PSI_DOT[0]])
     n = max(16, int(round(AVERAGED_REVOLUTIONS * 2.0 * math.pi / (omega * dt))))
     weights = np.sin(math.pi * (np.arange(n) + 0.5) / n) ** 2
     weights /= weights.sum()
@@ -226,7 +226,7 @@ def trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
     x = balance.x.copy()
     x[layout.X_C], x[layout.Y_C], x[layout.Z_C] = l_p * math.cos(heading), \
         l_p * math.sin(heading), z_c
-    x[layout.N_Q: layout.N_Q + layout.N_FRAME] = 0.0
+    x[layout.FRAME_RATES] = 0.0
     along = force[0] * math.cos(heading) + force[1] * math.sin(heading)
     return Trim(x, beta_deg, params.environment.wind_speed_m_per_s, layout.rotor_speeds(x),
                 balance.brakes_nm, force, balance.mean_moment_nm, along, force[2],

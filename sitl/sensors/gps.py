@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl.conventions import geodetic_from_ned, to_ned
+from mavlink_io.conventions import geodetic_from_ned, to_ned
 
 from ._arrays import frozen_vector
 from .params import GpsParams

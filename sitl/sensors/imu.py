@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl.conventions import to_frd
+from mavlink_io.conventions import to_frd
 
 from ._arrays import frozen_vector
 from .params import ImuParams

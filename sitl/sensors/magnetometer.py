@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sitl.conventions import from_ned, to_frd
+from mavlink_io.conventions import from_ned, to_frd
 
 from ._arrays import frozen_vector
 from .params import MagnetometerParams

@@ -17,14 +17,13 @@ Default part classes (typical datasheet values, not a specific unit's calibratio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
-from typing import Any, Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 from sitl.model.params import ParameterError, check_value
 from sitl.model.params import parameter as _param
 
-__all__ = ["ParameterError", "ImuParams", "MagnetometerParams", "BarometerParams", "GpsParams",
-           "SensorParams", "SENSOR_SECTIONS", "sensor_params_from_dict", "describe_sensor_params"]
+__all__ = ["ParameterError", "ImuParams", "MagnetometerParams", "BarometerParams", "GpsParams"]
 
 BMI088 = "Bosch BMI088-class IMU"
 AK09916 = "AKM AK09916-class magnetometer"
@@ -150,49 +149,3 @@ class GpsParams:
 
     def __post_init__(self) -> None:
         _validate(self, "gps")
-
-
-@dataclass(frozen=True)
-class SensorParams:
-    """All four sensors."""
-
-    imu: ImuParams = field(default_factory=ImuParams)
-    magnetometer: MagnetometerParams = field(default_factory=MagnetometerParams)
-    barometer: BarometerParams = field(default_factory=BarometerParams)
-    gps: GpsParams = field(default_factory=GpsParams)
-
-
-SENSOR_SECTIONS: dict[str, type] = {f.name: f.default_factory  # type: ignore[misc]
-                                    for f in fields(SensorParams)}
-
-
-def sensor_params_from_dict(data: Mapping[str, Any],
-                            base: SensorParams | None = None) -> SensorParams:
-    """Overrides `base` (defaults if None) with a {section: {key: value}} mapping, validated.
-
-    Unknown sections or keys raise ParameterError naming them and the allowed ones; values out
-    of range raise ParameterError naming the field and the range.
-    """
-    base = base or SensorParams()
-    unknown = sorted(set(data) - set(SENSOR_SECTIONS))
-    if unknown:
-        raise ParameterError(f"unknown sensor section(s) {', '.join(f'[{u}]' for u in unknown)}; "
-                             f"allowed: {', '.join(SENSOR_SECTIONS)}")
-    changes = {}
-    for section, values in data.items():
-        if not isinstance(values, Mapping):
-            raise ParameterError(f"[{section}] must be a table of key = value pairs")
-        cls = SENSOR_SECTIONS[section]
-        known = [f.name for f in fields(cls)]
-        bad = sorted(set(values) - set(known))
-        if bad:
-            raise ParameterError(f"[{section}] unknown key(s) {', '.join(map(repr, bad))}; "
-                                 f"allowed: {', '.join(known)}")
-        changes[section] = replace(getattr(base, section), **values)
-    return replace(base, **changes)
-
-
-def describe_sensor_params() -> list[dict[str, Any]]:
-    """One row per parameter (section, name, default, unit, range, source, doc)."""
-    return [{"section": section, "name": f.name, "default": f.default, **f.metadata}
-            for section, cls in SENSOR_SECTIONS.items() for f in fields(cls)]

@@ -1,4 +1,5 @@
-"""Which sensors sample at physics step k, and HIL_SENSOR's fields_updated bitmask.
+"""Which sensors sample at physics step k, and HIL_SENSOR's fields_updated bitmask
+(the bits themselves are defined once, in mavlink_io.sensors).
 
 A sensor at rate r (Hz) under a physics rate R (Hz, r <= R, both whole) samples at step k when
 (k r) mod R < r, i.e. at the first step at or after each ideal sample time n / r. That gives
@@ -9,32 +10,18 @@ timing jitter; when r divides R the spacing is exactly R / r steps. 100 Hz at 25
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
-from typing import NamedTuple
 
-from .params import ParameterError, SensorParams
+from mavlink_io.sensors import BY_NAME, SENSOR_NAMES
 
-# MAVLink HIL_SENSOR.fields_updated bits (HIL_SENSOR_UPDATED_FLAGS)
-ACCEL_BITS = 0x007  # bits 0-2: xacc, yacc, zacc
-GYRO_BITS = 0x038  # bits 3-5: xgyro, ygyro, zgyro
-MAG_BITS = 0x1C0  # bits 6-8: xmag, ymag, zmag
-ABS_PRESSURE_BIT = 1 << 9
-DIFF_PRESSURE_BIT = 1 << 10
-PRESSURE_ALT_BIT = 1 << 11
-TEMPERATURE_BIT = 1 << 12
-IMU_BITS = ACCEL_BITS | GYRO_BITS  # 0x3F
-BARO_BITS = ABS_PRESSURE_BIT | DIFF_PRESSURE_BIT | PRESSURE_ALT_BIT | TEMPERATURE_BIT  # 0x1E00
+from .params import ParameterError
 
 DEFAULT_PHYSICS_RATE_HZ = 250
 
-
-class DueSensors(NamedTuple):
-    """Which sensors sample at one physics step."""
-
-    imu: bool
-    magnetometer: bool
-    barometer: bool
-    gps: bool
+#: Which sensors sample at one physics step: one bool per sensor, by name (imu, magnetometer,
+#: barometer, gps).
+DueSensors = namedtuple("DueSensors", SENSOR_NAMES)
 
 
 def _divisors(n: int) -> list[int]:
@@ -43,9 +30,9 @@ def _divisors(n: int) -> list[int]:
 
 @dataclass(frozen=True)
 class SensorSchedule:
-    """Sample pattern of the four sensors at an integer physics rate (Hz)."""
+    """Sample pattern of the sensors at an integer physics rate (Hz). params: SensorParams."""
 
-    params: SensorParams
+    params: object
     physics_rate_hz: int = DEFAULT_PHYSICS_RATE_HZ
     require_even_spacing: bool = False
 
@@ -67,9 +54,7 @@ class SensorSchedule:
 
     @property
     def rates_hz(self) -> dict[str, int]:
-        p = self.params
-        return {"imu": p.imu.rate_hz, "magnetometer": p.magnetometer.rate_hz,
-                "barometer": p.barometer.rate_hz, "gps": p.gps.rate_hz}
+        return {name: getattr(self.params, name).rate_hz for name in SENSOR_NAMES}
 
     def _due(self, rate_hz: int, k: int) -> bool:
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
@@ -78,9 +63,7 @@ class SensorSchedule:
 
     def due(self, k: int) -> DueSensors:
         """Which sensors sample at physics step k (time k / physics_rate_hz s)."""
-        r = self.rates_hz
-        return DueSensors(self._due(r["imu"], k), self._due(r["magnetometer"], k),
-                          self._due(r["barometer"], k), self._due(r["gps"], k))
+        return DueSensors(*(self._due(rate, k) for rate in self.rates_hz.values()))
 
     def fields_updated(self, k: int) -> int:
         """HIL_SENSOR.fields_updated at step k: 0x3F IMU, | 0x1C0 mag, | 0x1E00 baro."""
@@ -89,5 +72,8 @@ class SensorSchedule:
 
 def fields_updated_bits(due: DueSensors) -> int:
     """HIL_SENSOR.fields_updated for a set of due sensors (GPS is not in HIL_SENSOR)."""
-    return ((IMU_BITS if due.imu else 0) | (MAG_BITS if due.magnetometer else 0)
-            | (BARO_BITS if due.barometer else 0))
+    bits = 0
+    for name, is_due in zip(SENSOR_NAMES, due):
+        if is_due:
+            bits |= BY_NAME[name].bits
+    return bits

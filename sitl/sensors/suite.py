@@ -1,51 +1,51 @@
-"""All four sensors behind one call: truth + step index + Generator + state -> frame + state.
+"""All sensors behind one call: truth + step index + Generator + state -> frame + state.
 
-Draw order at a step is fixed (IMU, magnetometer, barometer, GPS, each only when due), so the
-same seed and the same truths give bitwise the same frames.
+Draw order at a step is fixed (the registry's order: IMU, magnetometer, barometer, GPS, each
+only when due), so the same seed and the same truths give bitwise the same frames.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 import numpy as np
 
-from .barometer import BaroReading, baro_sample
-from .gps import GpsReading, gps_sample
-from .imu import STANDARD_GRAVITY_M_S2, ImuReading, ImuState, imu_initial_state, imu_sample
-from .magnetometer import MagReading, mag_sample
-from .params import SensorParams
+from .imu import STANDARD_GRAVITY_M_S2
+from .registry import MODELS, SampleContext, SensorParams, initial_states
 from .schedule import DEFAULT_PHYSICS_RATE_HZ, SensorSchedule, fields_updated_bits
 
 
 @dataclass(frozen=True)
 class SensorState:
-    """IMU bias state and the latest reading of each sensor (sample and hold; None before the
-    first sample), so a HIL_SENSOR sender can fill the fields not updated at this step."""
+    """Each sensor's own state (the IMU's biases; None for stateless ones) and its latest
+    reading (sample and hold; absent before the first sample), so a HIL_SENSOR sender can fill
+    the fields not updated at this step."""
 
-    imu: ImuState
-    last_imu: ImuReading | None = None
-    last_magnetometer: MagReading | None = None
-    last_barometer: BaroReading | None = None
-    last_gps: GpsReading | None = None
+    states: Mapping[str, Any]
+    last: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class SensorFrame:
-    """What sampled at physics step k (None for a sensor that was not due)."""
+    """What sampled at physics step k: readings by sensor name (None for one not due).
+    `frame.imu`, `frame.gps`, ... read them by name."""
 
     k: int
     t_s: float
     fields_updated: int  # HIL_SENSOR bitmask of the readings present
-    imu: ImuReading | None
-    magnetometer: MagReading | None
-    barometer: BaroReading | None
-    gps: GpsReading | None
+    readings: Mapping[str, Any]
+
+    def __getattr__(self, name: str):
+        readings = self.__dict__.get("readings", {})
+        if name in readings:
+            return readings[name]
+        raise AttributeError(name)
 
 
 @dataclass(frozen=True)
 class SensorSuite:
-    """The four sensor models on one schedule. Holds no mutable state."""
+    """The registered sensor models on one schedule. Holds no mutable state."""
 
     params: SensorParams = field(default_factory=SensorParams)
     physics_rate_hz: int = DEFAULT_PHYSICS_RATE_HZ
@@ -58,31 +58,33 @@ class SensorSuite:
             self.params, self.physics_rate_hz, self.require_even_spacing))
 
     def initial_state(self, rng: np.random.Generator | None = None) -> SensorState:
-        """Turn-on IMU biases drawn from rng (zero without one), no readings yet."""
-        return SensorState(imu_initial_state(self.params.imu, rng))
+        """Turn-on states (the IMU's biases) drawn from rng (zero without one), no readings."""
+        return SensorState(initial_states(self.params, rng))
 
     def step(self, truth, k: int, rng: np.random.Generator, state: SensorState, *,
              gps_outage: bool = False) -> tuple[SensorFrame, SensorState]:
         """The readings due at physics step k (truth after that step) and the new state."""
         due = self.schedule.due(k)
-        p = self.params
-        imu = mag = baro = gps = None
-        imu_state = state.imu
-        if due.imu:
-            imu, imu_state = imu_sample(truth, p.imu, state.imu, rng,
-                                        gravity_m_s2=self.gravity_m_s2)
-        if due.magnetometer:
-            mag = mag_sample(truth, p.magnetometer, rng)
-        if due.barometer:
-            baro = baro_sample(truth, p.barometer, rng, p.gps.home_alt_m)
-        if due.gps:
-            gps = gps_sample(truth, p.gps, rng, outage=gps_outage)
-        frame = SensorFrame(k, float(truth.t_s), fields_updated_bits(due), imu, mag, baro, gps)
-        new_state = SensorState(imu_state, _latest(imu, state.last_imu),
-                                _latest(mag, state.last_magnetometer),
-                                _latest(baro, state.last_barometer), _latest(gps, state.last_gps))
-        return frame, new_state
+        context = SampleContext(self.gravity_m_s2, gps_outage)
+        readings, states, last = {}, dict(state.states), dict(state.last)
+        for model, is_due in zip(MODELS, due):
+            reading = None
+            if is_due:
+                reading, states[model.name] = model.sample(truth, self.params,
+                                                           states[model.name], rng, context)
+                last[model.name] = reading
+            readings[model.name] = reading
+        frame = SensorFrame(k, float(truth.t_s), fields_updated_bits(due), readings)
+        return frame, SensorState(states, last)
 
 
-def _latest(new, old):
-    return old if new is None else new
+def hil_sensor_values(frame: SensorFrame, state: SensorState) -> dict[str, float]:
+    """HIL_SENSOR's fields for a frame: the fresh readings, the held ones for the rest."""
+    values: dict[str, float] = {}
+    for model in MODELS:
+        if model.hil_values is None:
+            continue
+        reading = frame.readings.get(model.name) or state.last.get(model.name)
+        if reading is not None:
+            values.update(model.hil_values(reading))
+    return values

@@ -1,4 +1,4 @@
-"""The model's frames in MAVLink's conventions (MODEL.md §8).
+"""The model's frames in MAVLink's conventions (docs/model.md, "MAVLink frames").
 
 Model: inertial X (downwind), Y, Z up; body x2 (downwind end), y2, z2 (rotor axes).
 MAVLink: NED, body forward-right-down. A half turn about Y maps one onto the other:
@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius, for the flat-earth map around home
 FLIP = np.array([-1.0, 1.0, -1.0])  # XYZ -> NED and x2y2z2 -> FRD, component-wise
 
 
@@ -60,10 +61,20 @@ def euler_from_quaternion(q) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
+def wind_from_direction_deg(model_direction_deg: float) -> float:
+    """The meteorological direction the wind comes FROM (deg clockwise from north, SIM_WIND_DIR)
+    of the model's direction it blows toward (deg from +X toward +Y)."""
+    return (-model_direction_deg) % 360.0
+
+
+def model_direction_deg(wind_from_deg: float) -> float:
+    return -wind_from_deg
+
+
 def geodetic_from_ned(north_m: float, east_m: float, down_m: float, home_lat_deg: float,
                       home_lon_deg: float, home_alt_m: float) -> tuple[float, float, float]:
     """(lat deg, lon deg, alt m AMSL) of a point north/east/down of home (flat earth)."""
-    earth_radius = 6378137.0
+    earth_radius = EARTH_RADIUS_M
     lat = home_lat_deg + math.degrees(north_m / earth_radius)
     lon = home_lon_deg + math.degrees(east_m / (earth_radius * math.cos(math.radians(home_lat_deg))))
     return lat, lon, home_alt_m - down_m
@@ -72,7 +83,7 @@ def geodetic_from_ned(north_m: float, east_m: float, down_m: float, home_lat_deg
 def ned_from_geodetic(lat_deg: float, lon_deg: float, alt_m: float, home_lat_deg: float,
                       home_lon_deg: float, home_alt_m: float) -> np.ndarray:
     """Inverse of geodetic_from_ned: (north, east, down) of a fix relative to home, m."""
-    earth_radius = 6378137.0
+    earth_radius = EARTH_RADIUS_M
     north = math.radians(lat_deg - home_lat_deg) * earth_radius
     east = math.radians(lon_deg - home_lon_deg) * earth_radius * math.cos(math.radians(home_lat_deg))
     return np.array([north, east, home_alt_m - alt_m])

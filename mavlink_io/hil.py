@@ -3,14 +3,17 @@
 Besides the PX4 set (HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION) the vehicle's two other
 instruments go to the flight controller at 10 Hz as NAMED_VALUE_FLOAT: the braking generators'
 tachometers (RPM_A, RPM_B, RPM_D, RPM_E, rpm, positive in each rotor's own spin sense) and
-the tether load cell at C (TETHER_T, N). ESC_STATUS would be the natural message, but pymavlink's common
-dialect (2.4.50) does not have it. Both instruments are ideal (no noise): they are telemetry
-for the ground station, not inputs of the estimator or the control law.
+the tether load cell at C (TETHER_T, N). ESC_STATUS would be the natural message, but pymavlink's
+common dialect (2.4.50) does not have it. Both instruments are ideal (no noise): they are
+telemetry for the ground station, not inputs of the estimator or the control law.
 
-Controls (INTERFACES.md): HIL_ACTUATOR_CONTROLS.controls[0..3] are the braking torques u_1..u_4
-divided by the torque limit (1 Nm), so in [-1, 0]; braking applies only while `mode` carries
-MAV_MODE_FLAG_SAFETY_ARMED. Anything outside [-1, 0] (NaN included) is clamped (NaN -> 0,
+Controls (docs/interfaces.md): HIL_ACTUATOR_CONTROLS.controls[0..3] are the braking torques
+u_1..u_4 divided by the torque limit (1 Nm), so in [-1, 0]; braking applies only while `mode`
+carries MAV_MODE_FLAG_SAFETY_ARMED. Anything outside [-1, 0] (NaN included) is clamped (NaN -> 0,
 released) and counted; the SITL reports the first such message by STATUSTEXT.
+
+The truth passed to the senders is any object with the fields of `sitl.truth.Truth` (this layer
+does not import the simulator).
 """
 
 from __future__ import annotations
@@ -21,11 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import conventions
-from .link import mavlink, saturate, saturate_int16
-from .truth import Truth
+from .endpoint import mavlink, saturate, saturate_int16
+from .identity import LOCKSTEP_FLAG, ROTOR_RPM_NAMES, TETHER_TENSION_NAME, TORQUE_LIMIT_NM
+from .sensors import HIL_SENSOR_FIELDS
 
-TORQUE_LIMIT_NM = 1.0
-LOCKSTEP_FLAG = 1
+STANDARD_GRAVITY_M_S2 = 9.80665  # 1 g: the unit of HIL_STATE_QUATERNION's accelerations (mG)
+RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 
 
 @dataclass(frozen=True)
@@ -67,17 +71,17 @@ def encode_controls(mav, time_usec: int, brakes_nm, armed: bool = True, lockstep
                                             LOCKSTEP_FLAG if lockstep else 0)
 
 
-def state_quaternion(mav, time_usec: int, truth: Truth, home):
-    """HIL_STATE_QUATERNION: the truth, for logs only (a flight controller must not use it)."""
+def state_quaternion(mav, time_usec: int, truth, home, gravity_m_s2: float):
+    """HIL_STATE_QUATERNION: the truth, for logs only (a flight controller must not use it).
+    gravity_m_s2 is the model's, so the specific force is what the vehicle feels."""
     roll, pitch, yaw = conventions.euler_from_model(*truth.attitude_rad)
     q = conventions.quaternion_from_euler(roll, pitch, yaw)
     p, qr, r = conventions.to_frd(truth.omega_body_rad_s)
     n, e, d = conventions.to_ned(truth.position_m)
     lat, lon, alt = conventions.geodetic_from_ned(n, e, d, *home)
     v = conventions.to_ned(truth.velocity_m_s)
-    g = 9.80665
-    specific = truth.c_f @ (truth.acceleration_m_s2 + np.array([0.0, 0.0, 9.81]))
-    acc = conventions.to_frd(specific) / g * 1000.0  # mG
+    specific = truth.c_f @ (truth.acceleration_m_s2 + np.array([0.0, 0.0, gravity_m_s2]))
+    acc = conventions.to_frd(specific) / STANDARD_GRAVITY_M_S2 * 1000.0  # mG
     airspeed = saturate(np.linalg.norm(truth.wind_m_s - truth.velocity_m_s) * 100, 0, 65535)
     return mav.hil_state_quaternion_encode(
         time_usec, [float(c) for c in q], p, qr, r, int(round(lat * 1e7)),
@@ -85,36 +89,21 @@ def state_quaternion(mav, time_usec: int, truth: Truth, home):
         airspeed, airspeed, *(saturate_int16(c) for c in acc))
 
 
-RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
-
-
-ROTOR_RPM_NAMES = ("RPM_A", "RPM_B", "RPM_D", "RPM_E")
-
-
-def instruments(mav, time_usec: int, truth: Truth) -> list:
+def instruments(mav, time_usec: int, rotor_speeds_rad_s, tension_n: float) -> list:
     """The tachometers and the tether load cell as NAMED_VALUE_FLOATs."""
     boot_ms = int(time_usec // 1000) & 0xFFFFFFFF
-    values = dict(zip(ROTOR_RPM_NAMES, truth.rotor_speeds_rad_s * RAD_S_TO_RPM))
-    values["TETHER_T"] = truth.tether_tension_n
+    values = dict(zip(ROTOR_RPM_NAMES, np.asarray(rotor_speeds_rad_s) * RAD_S_TO_RPM))
+    values[TETHER_TENSION_NAME] = tension_n
     return [mav.named_value_float_encode(boot_ms, name.encode(), float(value))
             for name, value in values.items()]
 
 
-def hil_sensor(mav, time_usec: int, frame, held):
-    """HIL_SENSOR for step k: fresh readings where due (fields_updated), the held rest."""
-    imu = frame.imu or held.last_imu
-    mag = frame.magnetometer or held.last_magnetometer
-    baro = frame.barometer or held.last_barometer
-    acc = imu.accel_frd_m_s2 if imu else np.zeros(3)
-    gyro = imu.gyro_frd_rad_s if imu else np.zeros(3)
-    field_ = mag.field_frd_gauss if mag else np.zeros(3)
-    pressure = baro.abs_pressure_hpa if baro else 0.0
-    diff = baro.diff_pressure_hpa if baro else 0.0
-    altitude = baro.pressure_altitude_m if baro else 0.0
-    temperature = baro.temperature_degc if baro else 0.0
-    return mav.hil_sensor_encode(time_usec, *map(float, acc), *map(float, gyro),
-                                 *map(float, field_), float(pressure), float(diff),
-                                 float(altitude), float(temperature), frame.fields_updated, 0)
+def hil_sensor(mav, time_usec: int, values: dict, fields_updated: int):
+    """HIL_SENSOR from field name -> value (HIL_SENSOR_FIELDS; a missing field is sent as 0)
+    with fields_updated naming the fresh ones."""
+    return mav.hil_sensor_encode(time_usec, *(float(values.get(name, 0.0))
+                                              for name in HIL_SENSOR_FIELDS),
+                                 fields_updated, 0)
 
 
 def hil_gps(mav, time_usec: int, gps):

@@ -14,12 +14,13 @@ import os
 import select
 import socket
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-LOOPBACK = "127.0.0.1"
+from .identity import LOOPBACK  # noqa: E402
+
 MAX_DATAGRAM = 65535
 
 
@@ -71,7 +72,6 @@ class LinkCounters:
     received: int = 0
     sent: int = 0
     bad_frames: int = 0  # bytes pymavlink could not parse (bad CRC, truncation, noise)
-    by_type: dict = field(default_factory=dict)
 
 
 class MavlinkEndpoint:
@@ -171,12 +171,7 @@ class MavlinkEndpoint:
                 continue
             good.append(msg)
             self.counters.received += 1
-            kind = msg.get_type()
-            self.counters.by_type[kind] = self.counters.by_type.get(kind, 0) + 1
         return good
-
-    def note_peer(self, address) -> None:
-        self.peer = address
 
     def close(self) -> None:
         self.sock.close()

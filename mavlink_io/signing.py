@@ -14,7 +14,7 @@ import hashlib
 import time
 from pathlib import Path
 
-from .link import mavlink
+from .endpoint import mavlink
 
 EPOCH_2015 = 1420070400  # MAVLink signing timestamps: 10 us units since 2015-01-01 UTC
 UNSIGNED_ALLOWED = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT})

@@ -1,0 +1,111 @@
+"""The autopilot core: gains, integrators, the station's target, the active reference, the mode
+and the rate, held once for the flight-controller process and the offline runner alike.
+
+Each update, the mode's outer loop turns the station's target (and the estimate) into the
+attitude reference; the paper's braking PI loops (attitude.py) turn the reference and the
+estimated attitude into the torques u_1..u_4. Pure: no clocks, no sockets; the caller says
+when an update is due and passes its dt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .attitude import AttitudeGains, GainError, Integrators, control, initial_integrators
+from .modes import GAIN_FIELDS, GAIN_PARAMETERS, MODES, Estimate
+
+CONTROL_RATE_RANGE_HZ = (1.0, 250.0)
+
+
+def default_gains() -> dict[str, object]:
+    """Every mode's gains at their defaults, by mode name."""
+    return {m.name: m.gains_type() for m in MODES.values() if m.gains_type is not None}
+
+
+def gains_with(gains: Mapping[str, object], changes: Mapping[str, float]) -> dict[str, object]:
+    """`gains` with some fields changed, by field name (scenario [controller] keys); raises
+    GainError for an unknown name or gains that do not make a controller."""
+    out = dict(gains)
+    for name, value in changes.items():
+        if name not in GAIN_FIELDS:
+            raise GainError(f"unknown gain {name!r}; known: {', '.join(GAIN_FIELDS)}")
+        mode = next(m for m, f in GAIN_PARAMETERS.values() if f == name)
+        out[mode] = replace(out[mode], **{name: float(value)})
+    return out
+
+
+class Autopilot:
+    """The control law's state. target_rad: the station's attitude target (xi_r, beta_r, chi_r);
+    reference_rad: the reference the inner loops hold (the target, in attitude mode)."""
+
+    def __init__(self, gains: Mapping[str, object] | None = None, rate_hz: float = 100.0,
+                 target_rad: Sequence[float] = (0.0, 0.0, 0.0), brakes_nm=None,
+                 mode: str = "attitude"):
+        self.gains = {**default_gains(), **(gains or {})}
+        self.rate_hz = float(rate_hz)
+        self.mode = MODES[mode]
+        self.target_rad = [float(a) for a in target_rad]
+        self.reset(brakes_nm)
+
+    def reset(self, brakes_nm=None) -> None:
+        """Integrators at the steady braking brakes_nm (u_1..u_4; None: zero, released)."""
+        self.u = np.zeros(4) if brakes_nm is None else np.array(brakes_nm, dtype=float)
+        self.integrators = (Integrators() if brakes_nm is None
+                            else initial_integrators(self.attitude_gains, self.u))
+        self.reference_rad = list(self.target_rad)
+
+    @property
+    def attitude_gains(self) -> AttitudeGains:
+        return self.gains["attitude"]
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+    def set_target(self, target_rad: Sequence[float]) -> None:
+        """A new station target; it is the reference until the next update recomputes it."""
+        self.target_rad = [float(a) for a in target_rad]
+        self.reference_rad = list(self.target_rad)
+
+    def set_mode(self, name: str) -> bool:
+        if name not in MODES:
+            return False
+        self.mode = MODES[name]
+        return True
+
+    def update(self, estimate: Estimate, dt_s: float | None = None) -> np.ndarray:
+        """One control update (dt_s: time since the last, default the rate's period)."""
+        dt = self.dt_s if dt_s is None else dt_s
+        self.reference_rad = list(self.mode.reference(self.target_rad, estimate,
+                                                      self.gains.get(self.mode.name), dt))
+        command = control(self.attitude_gains, self.integrators, estimate.attitude_rad,
+                          self.reference_rad, dt)
+        self.integrators, self.u = command.integrators, command.u
+        return self.u
+
+    # --- gains by name ------------------------------------------------------------------------
+    def gain(self, name: str) -> float:
+        """A gain by its field name (kp_beta, ...)."""
+        mode = next(m for m, f in GAIN_PARAMETERS.values() if f == name)
+        return float(getattr(self.gains[mode], name))
+
+    def set_gain(self, name: str, value: float) -> bool:
+        """Applies a gain if its range and the controller's consistency allow; False if not."""
+        field = GAIN_FIELDS.get(name)
+        if field is None or not field.metadata["min"] <= value <= field.metadata["max"]:
+            return False
+        try:
+            self.gains = gains_with(self.gains, {name: value})
+        except GainError:  # e.g. u_min above u_max
+            return False
+        return True
+
+    def set_rate(self, rate_hz: float) -> bool:
+        low, high = CONTROL_RATE_RANGE_HZ
+        if not low <= rate_hz <= high:
+            return False
+        self.rate_hz = float(rate_hz)
+        return True

@@ -1,0 +1,86 @@
+"""The scenario actions, defined once: each key's allowed range, what it does offline, and the
+command the scripted station sends through the chain.
+
+    beta_ref_deg, xi_ref_deg, chi_ref_deg   the attitude target: offline the autopilot's,
+                                            in the chain SET_ATTITUDE_TARGET to the flight
+                                            controller (one message for all three)
+    wind_speed_m_per_s, wind_direction_deg  the mean wind: offline the environment's, in the
+                                            chain PARAM_SET SIM_WIND_SPD / SIM_WIND_DIR to the
+                                            SITL
+    kp_beta, ki_beta, ... (every mode's gains)  offline the autopilot's, in the chain PARAM_SET
+                                            of the gain's MAVLink name to the flight controller
+A new action: one entry here (and, if it needs a kind of command the station does not send yet,
+that kind in ground_station.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from flight_controller.modes import GAIN_FIELDS
+from mavlink_io.conventions import wind_from_direction_deg
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Chain command: the attitude target's component `index` (0 xi, 1 beta, 2 chi), deg."""
+
+    index: int
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """Chain command: PARAM_SET `name` on `target` ("fc" or "sitl") to to_param(value)."""
+
+    target: str
+    name: str
+    to_param: Callable[[float], float] = float
+
+
+@dataclass(frozen=True)
+class ActionKey:
+    low: float
+    high: float
+    unit: str
+    offline: Callable[[object, float], None]  # (offline.FlightState, value): what it changes
+    chain: Reference | Parameter
+
+
+def _reference(index: int) -> Callable[[object, float], None]:
+    def apply(state, value: float) -> None:
+        target = list(state.autopilot.target_rad)
+        target[index] = math.radians(value)
+        state.autopilot.set_target(target)
+    return apply
+
+
+def _wind_speed(state, value: float) -> None:
+    state.wind_speed = value
+
+
+def _wind_direction(state, value: float) -> None:
+    state.wind_direction = value
+
+
+def _gain(name: str) -> Callable[[object, float], None]:
+    def apply(state, value: float) -> None:
+        if not state.autopilot.set_gain(name, value):
+            raise ValueError(f"{name} = {value:g} refused by the controller")
+    return apply
+
+
+ACTIONS: dict[str, ActionKey] = {
+    "beta_ref_deg": ActionKey(-20.0, 30.0, "deg", _reference(1), Reference(1)),
+    "xi_ref_deg": ActionKey(-20.0, 20.0, "deg", _reference(0), Reference(0)),
+    "chi_ref_deg": ActionKey(-180.0, 180.0, "deg", _reference(2), Reference(2)),
+    "wind_speed_m_per_s": ActionKey(0.0, 60.0, "m/s", _wind_speed,
+                                    Parameter("sitl", "SIM_WIND_SPD")),
+    "wind_direction_deg": ActionKey(-360.0, 360.0, "deg", _wind_direction,
+                                    Parameter("sitl", "SIM_WIND_DIR", wind_from_direction_deg)),
+    **{name: ActionKey(f.metadata["min"], f.metadata["max"], f.metadata["unit"], _gain(name),
+                       Parameter("fc", f.metadata["param"]))
+       for name, f in GAIN_FIELDS.items()},
+}
+REFERENCE_KEYS = tuple(k for k, a in ACTIONS.items() if isinstance(a.chain, Reference))
