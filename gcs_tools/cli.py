@@ -22,7 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
-    from sitl import bench
+    from analysis import bench
     bench_parser = sub.add_parser(
         "bench", help="time the model: us per derivative, us per step, real-time factor",
         description="Times the compiled model on one core and prints its figures; the last line "
@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     params_cli.add_arguments(params_parser)
     params_parser.set_defaults(run=params_cli.main)
 
-    from gcs_tools import equilibrium_commands  # equilibria, calibrate, validate
+    from analysis import equilibrium_commands  # equilibria, calibrate, validate
     equilibrium_commands.register(sub)
     return parser
 

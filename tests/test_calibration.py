@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from gcs_tools import calibrate as cal
+from analysis import calibration as cal
 from sitl.model.params import describe_params
 
 # docs/calibration.md: mu of the default blade at (4.5, 5, 7) deg, V_w = 10 m/s, l_t = 1000 m

@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 from gcs_tools.cli import main as autogyro
-from gcs_tools.equilibria_cli import SweepInputError, parse_values
-from gcs_tools.equilibria_table import point_row, read_csv
-from gcs_tools.sweep import SweepSpec, run_dask, run_local
+from analysis.equilibria_cli import SweepInputError, parse_values
+from analysis.equilibria_table import point_row, read_csv
+from analysis.equilibria_sweep import SweepSpec, run_dask, run_local
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = SweepSpec((4.5, 6.0), (10.0,), (1000.0, 1500.0))
@@ -41,7 +41,7 @@ def test_bad_input_is_one_line_and_exit_2(capsys):
 
 
 def test_default_sweep_is_the_three_figures():
-    from gcs_tools.equilibria_cli import DEFAULT_BETA, DEFAULT_TETHER, DEFAULT_WIND
+    from analysis.equilibria_cli import DEFAULT_BETA, DEFAULT_TETHER, DEFAULT_WIND
     spec = SweepSpec(parse_values("--beta", DEFAULT_BETA), parse_values("--wind", DEFAULT_WIND),
                      parse_values("--tether", DEFAULT_TETHER))
     assert spec.n_points >= 40 and len(spec.tasks(_params())) == 45  # balances

@@ -4,7 +4,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from gcs_tools.model_figures import draw_step_study, draw_vehicle  # noqa: E402
+from analysis.model_figures import draw_step_study, draw_vehicle  # noqa: E402
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

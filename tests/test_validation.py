@@ -1,6 +1,6 @@
 """The MODEL.md §7 trend checks pass on rows that show the trends and fail on rows that do not."""
 
-from gcs_tools.validation import check_trends
+from analysis.validation import check_trends
 
 BETAS = [4.0 + 0.5 * k for k in range(11)]  # 4 .. 9
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 def register(sub) -> None:
     """Adds the three subcommands to the `autogyro` subparsers `sub`."""
-    from gcs_tools import calibrate_cli, equilibria_cli, validate_cli
+    from analysis import calibrate_cli, equilibria_cli, validate_cli
 
     commands = (
         ("equilibria", equilibria_cli,

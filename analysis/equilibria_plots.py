@@ -13,7 +13,7 @@ import numpy as np
 
 from sitl.model.equilibrium import Equilibrium
 
-from .plots import _pyplot
+from .agg_pyplot import pyplot
 
 PANELS = (("z_ce_m", "z_ce [m]", "(a) altitude"),
           ("x_ce_m", "x_ce [m]", "(b) horizontal drift"),
@@ -30,7 +30,7 @@ def _curve(rows: list[dict], key: str, where: dict):
 
 def map_figure(rows: list[dict], vary: str, values, fixed: dict, path: Path, title: str) -> Path:
     """2 x 2 panels over beta, one line per value of `vary` ("wind_m_s" or "tether_m")."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), sharex=True)
     unit = "m/s" if vary == "wind_m_s" else "m"
     label = "V_w" if vary == "wind_m_s" else "l_t"
@@ -58,7 +58,7 @@ def map_figure(rows: list[dict], vary: str, values, fixed: dict, path: Path, tit
 
 def profile_figure(points: list[Equilibrium], betas, params, path: Path, title: str) -> Path:
     """Tether profiles (anchor to C) at the given betas, the frame drawn pitched at beta."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 6))
     half = FRAME_SCALE * params.airframe.hub_spacing_m / 2.0
     chosen = [e for e in points if e.converged and any(abs(e.beta_deg - b) < 1e-9 for b in betas)]

@@ -16,7 +16,7 @@ from sitl.model.params import load_params, VehicleParams
 
 from .equilibria_plots import map_figure, profile_figure
 from .equilibria_table import point_row, write_csv, write_profiles
-from .sweep import SweepSpec, run_dask, run_local
+from .equilibria_sweep import SweepSpec, run_dask, run_local
 
 DEFAULT_BETA = "3:10:0.5"
 DEFAULT_WIND = "8,10,12"

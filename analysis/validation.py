@@ -1,4 +1,4 @@
-"""MODEL.md §7's equilibrium trends, checked on sweep rows (gcs_tools.equilibria_table rows).
+"""MODEL.md §7's equilibrium trends, checked on sweep rows (analysis.equilibria_table rows).
 
 Each check states its criterion and the numbers behind the verdict. Only converged points are
 used; a trend with too few converged points fails with that reason. Tolerances:

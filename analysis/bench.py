@@ -13,14 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .link import free_udp_ports
-from .model import layout
-from .model.derivative import evaluate
-from .model.model import DivergenceError, Model
-from .model.packing import N_OUT, OUT_INFLOW_PASSES
-from .model.params import VehicleParams, load_params
-from .model.simulation import reference_solution, simulate
-from .model.states import representative_state
+from sitl.link import free_udp_ports
+from sitl.model import layout
+from sitl.model.derivative import evaluate
+from sitl.model.model import DivergenceError, Model
+from sitl.model.packing import N_OUT, OUT_INFLOW_PASSES
+from sitl.model.params import VehicleParams, load_params
+from sitl.model.simulation import reference_solution, simulate
+from sitl.model.states import representative_state
 
 DEFAULT_DT_S = 0.01  # chosen by the step-size study (docs/step_size.md)
 

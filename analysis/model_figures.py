@@ -1,6 +1,6 @@
 """Figures of the model: the vehicle and its tether, and the integrator's step-size study.
 
-    python -m gcs_tools.model_figures docs/figures     # writes vehicle.png and step_size.png
+    python -m analysis.model_figures docs/figures     # writes vehicle.png and step_size.png
 
 matplotlib is needed only here (it is not a dependency of the model); it is imported inside the
 functions, with the non-interactive Agg backend.
@@ -16,12 +16,13 @@ import numpy as np
 
 from sitl.model import layout
 from sitl.model.kinematics import frame_rotation
-from sitl.bench import step_study_rows
 from sitl.model.model import Model
 from sitl.model.packing import hub_positions
 from sitl.model.params import VehicleParams
 from sitl.model.states import representative_state
 from sitl.model.tether import catenary_profile
+
+from .bench import step_study_rows
 
 FIGSIZE_IN = (12.0, 5.0)
 DPI = 120
@@ -358,5 +359,5 @@ def main(out_dir) -> int:
 
 if __name__ == "__main__":
     if len(sys.argv) != 2:
-        raise SystemExit("usage: python -m gcs_tools.model_figures OUT_DIR")
+        raise SystemExit("usage: python -m analysis.model_figures OUT_DIR")
     sys.exit(main(sys.argv[1]))

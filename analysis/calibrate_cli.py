@@ -20,7 +20,7 @@ from pathlib import Path
 from sitl.model.params import VehicleParams
 from sitl.model.trim import total_weight
 
-from . import calibrate as cal
+from . import calibration as cal
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,9 +55,9 @@ def _row(stage: str, c: cal.Candidate, base: VehicleParams) -> dict:
 
 
 def _tradeoff_figure(staged, path: Path) -> None:
-    from .plots import _pyplot
+    from .agg_pyplot import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     styles = {"grid": dict(marker=".", color="0.6", ls="none"),
               "frontier": dict(marker="o", color="tab:blue", ls="-"),
