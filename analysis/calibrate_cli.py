@@ -21,6 +21,9 @@ from sitl.model.params import VehicleParams
 from sitl.model.trim import total_weight
 
 from . import calibration as cal
+from .paper import ADMISSIBLE_BETA_RANGE_DEG, MU_GOAL, MU_TARGETS
+
+_ADMISSIBLE = "{:g}-{:g} deg".format(*ADMISSIBLE_BETA_RANGE_DEG)  # "4.5-9 deg"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,7 +44,7 @@ def _row(stage: str, c: cal.Candidate, base: VehicleParams) -> dict:
     row = {"stage": stage, "chord_m": f"{c.chord_m:.5f}",
            "solidity": f"{cal.solidity(base, c.chord_m):.4f}",
            "pitch_deg": f"{c.pitch_deg:.4f}"}
-    for (beta, _), mu, res in zip(cal.TARGETS, c.mu, c.residuals):
+    for (beta, _), mu, res in zip(MU_TARGETS, c.mu, c.residuals):
         row[f"mu_{beta:g}deg"] = f"{mu:.5f}"
         row[f"residual_{beta:g}deg"] = f"{res:+.5f}"
     row["max_abs_residual"] = f"{c.max_abs_residual:.5f}"
@@ -73,9 +76,9 @@ def _tradeoff_figure(staged, path: Path) -> None:
             ax.annotate(f"c={c.chord_m:.3f}", (c.min_lift_margin_n, c.max_abs_residual),
                         fontsize=7, textcoords="offset points", xytext=(4, 4))
     ax.axvline(0.0, color="k", lw=0.8)
-    ax.axhline(cal.GOAL_MU, color="tab:green", lw=0.8, ls="--", label="goal 0.01")
-    ax.set_xlabel("lift margin min(V - w l_t) over beta 4.5-9 deg [N]  (>= 0: admissible)")
-    ax.set_ylabel("max |mu - paper| at 4.5, 5, 7 deg")
+    ax.axhline(MU_GOAL, color="tab:green", lw=0.8, ls="--", label=f"goal {MU_GOAL:g}")
+    ax.set_xlabel(f"lift margin min(V - w l_t) over beta {_ADMISSIBLE} [N]  (>= 0: admissible)")
+    ax.set_ylabel("max |mu - paper| at " + ", ".join(f"{b:g}" for b, _ in MU_TARGETS) + " deg")
     ax.set_ylim(0.0, 0.05)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -90,9 +93,9 @@ def _read_grid(path: Path, base: VehicleParams) -> list[cal.Candidate]:
         for row in csv.DictReader(fh):
             if row["stage"] != "grid":
                 continue
-            mu = tuple(float(row[f"mu_{b:g}deg"]) for b, _ in cal.TARGETS)
+            mu = tuple(float(row[f"mu_{b:g}deg"]) for b, _ in MU_TARGETS)
             margin = float(row["min_lift_margin_n"])
-            betas = cal._betas(cal.ADMISSIBILITY_BETAS)
+            betas = cal._betas(ADMISSIBLE_BETA_RANGE_DEG)
             out.append(cal.Candidate(float(row["chord_m"]), float(row["pitch_deg"]), mu,
                                      (margin,) * len(betas), betas, row["failure"]))
     return out
@@ -141,7 +144,7 @@ def main(args: argparse.Namespace) -> int:
         "chord_m": chord, "solidity": cal.solidity(base, chord),
         "collective_pitch_deg": pitch,
         "targets": [{"beta_deg": b, "paper_mu": m, "model_mu": mu, "residual": r}
-                    for (b, m), mu, r in zip(cal.TARGETS, chosen.mu, chosen.residuals)],
+                    for (b, m), mu, r in zip(MU_TARGETS, chosen.mu, chosen.residuals)],
         "max_abs_residual": chosen.max_abs_residual,
         "verified_admissible_4p5_to_9deg": verified,
         "verification": [{"beta_deg": e.beta_deg, "status": e.status, "reason": e.reason,
@@ -155,7 +158,7 @@ def main(args: argparse.Namespace) -> int:
     for t in result["targets"]:
         print(f"  beta {t['beta_deg']:g} deg: mu {t['model_mu']:.4f} (paper {t['paper_mu']}), "
               f"residual {t['residual']:+.4f}")
-    print(f"  admissible over beta 4.5-9 deg: {'yes' if verified else 'NO'}; "
+    print(f"  admissible over beta {_ADMISSIBLE}: {'yes' if verified else 'NO'}; "
           f"min lift margin {chosen.min_lift_margin_n:.1f} N")
     print(f"{len(rows)} candidates in {wall:.0f} s; results in {out}/")
     return 0 if verified else 1

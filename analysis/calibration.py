@@ -1,11 +1,12 @@
 """Calibration of blade chord c and collective pitch theta_0 against the paper's tip-speed ratios.
 
-Targets (MODEL.md §7, V_w = 10 m/s, l_t = 1000 m): mu = 0.23 at beta = 4.5 deg, 0.21 at 5 deg,
-0.17 at 7 deg (mu averaged over the four rotors and over four revolutions). Admissible (MODEL.md
-§7): the vehicle flies at every beta from 4.5 to 9 deg with the tether clear of the ground,
-i.e. the equilibrium converges and the lift margin V - w l_t is >= 0. The net lift grows with
-beta over that range, so the candidates are screened at ADMISSIBILITY_BETAS and the chosen one
-is verified on the whole range (VERIFY_BETAS).
+Targets (analysis.paper.MU_TARGETS, at the paper's operating point V_w = 10 m/s, l_t = 1000 m):
+mu = 0.23 at beta = 4.5 deg, 0.21 at 5 deg, 0.17 at 7 deg (mu averaged over the four rotors and
+over four revolutions). Admissible (analysis.paper.ADMISSIBLE_BETA_RANGE_DEG, MODEL.md §7): the
+vehicle flies at every beta from 4.5 to 9 deg with the tether clear of the ground, i.e. the
+equilibrium converges and the lift margin V - w l_t is >= 0. The net lift grows with beta over
+that range, so the candidates are screened at its two ends and the chosen one is verified on the
+whole range (VERIFY_BETAS).
 
 Search, within MODEL.md §4's bounds (solidity 0.02-0.10, theta_0 0-8 deg):
 1. a coarse grid over (c, theta_0): where the vehicle flies at all, and the shape of mu;
@@ -30,14 +31,13 @@ from sitl.model import layout
 from sitl.model.equilibrium import Equilibrium, solve_equilibrium
 from sitl.model.params import VehicleParams
 
-TARGETS = ((4.5, 0.23), (5.0, 0.21), (7.0, 0.17))  # (beta deg, paper mu)
-WIND_M_S = 10.0
-TETHER_M = 1000.0
+from .paper import (ADMISSIBLE_BETA_RANGE_DEG, MU_GOAL, MU_TARGETS, REFERENCE_TETHER_M,
+                    REFERENCE_WIND_M_S)
+
 SOLIDITY_BOUNDS = (0.02, 0.10)
 PITCH_BOUNDS_DEG = (0.0, 8.0)
-ADMISSIBILITY_BETAS = (4.5, 9.0)
-VERIFY_BETAS = tuple(4.5 + 0.5 * k for k in range(10))  # 4.5 .. 9.0
-GOAL_MU = 0.01
+_LOW, _HIGH = ADMISSIBLE_BETA_RANGE_DEG
+VERIFY_BETAS = tuple(_LOW + 0.5 * k for k in range(round((_HIGH - _LOW) / 0.5) + 1))  # 4.5 .. 9.0
 GRID_SOLIDITY = (0.02, 0.035, 0.05, 0.065, 0.08, 0.10)
 GRID_PITCH_DEG = (0.0, 2.0, 2.75, 3.5, 4.25, 5.5, 8.0)
 FRONTIER_CHORDS_M = (0.11, 0.12, 0.125, 0.13, 0.135, 0.14, 0.15, 0.17)
@@ -61,8 +61,8 @@ def candidate_params(base: VehicleParams, chord_m: float, pitch_deg: float) -> V
     return replace(base,
                    rotor=replace(base.rotor, chord_m=float(chord_m),
                                  collective_pitch_deg=float(pitch_deg)),
-                   tether=replace(base.tether, length_m=TETHER_M),
-                   environment=replace(base.environment, wind_speed_m_per_s=WIND_M_S))
+                   tether=replace(base.tether, length_m=REFERENCE_TETHER_M),
+                   environment=replace(base.environment, wind_speed_m_per_s=REFERENCE_WIND_M_S))
 
 
 @dataclass(frozen=True)
@@ -71,14 +71,14 @@ class Candidate:
 
     chord_m: float
     pitch_deg: float
-    mu: tuple  # mean mu at each TARGETS beta (nan where not converged)
+    mu: tuple  # mean mu at each MU_TARGETS beta (nan where not converged)
     lift_margin_n: tuple  # V - w l_t at each screened beta (nan where not converged)
-    betas: tuple  # the screened betas, TARGETS first
+    betas: tuple  # the screened betas, MU_TARGETS first
     failure: str  # "" when every screened beta converged
 
     @property
     def residuals(self) -> np.ndarray:
-        return np.array(self.mu) - np.array([m for _, m in TARGETS])
+        return np.array(self.mu) - np.array([m for _, m in MU_TARGETS])
 
     @property
     def max_abs_residual(self) -> float:
@@ -101,23 +101,23 @@ def _point(args) -> Equilibrium:
 
 
 def _betas(extra) -> tuple:
-    betas = [b for b, _ in TARGETS]
+    betas = [b for b, _ in MU_TARGETS]
     return tuple(betas + [b for b in extra if b not in betas])
 
 
 def candidate_from(chord: float, pitch: float, eqs: list[Equilibrium]) -> Candidate:
-    """A candidate from its equilibria at _betas(...) order: TARGETS first."""
+    """A candidate from its equilibria at _betas(...) order: MU_TARGETS first."""
     failure = "; ".join(f"beta {e.beta_deg:g}: {e.status}: {e.reason}"
                         for e in eqs if not e.converged)
     mu = tuple(float(e.steady.mu.mean()) if e.converged else math.nan
-               for e in eqs[:len(TARGETS)])
+               for e in eqs[:len(MU_TARGETS)])
     margin = tuple(e.steady.lift_margin_n if e.converged else math.nan for e in eqs)
     return Candidate(float(chord), float(pitch), mu, margin,
                      tuple(e.beta_deg for e in eqs), failure)
 
 
 def evaluate(base: VehicleParams, points, executor: Executor,
-             betas_extra=ADMISSIBILITY_BETAS) -> list[Candidate]:
+             betas_extra=ADMISSIBLE_BETA_RANGE_DEG) -> list[Candidate]:
     """Candidates for (chord, pitch) pairs; every (pair, beta) balance is one pool task."""
     betas = _betas(betas_extra)
     tasks = [(base, c, p, b) for c, p in points for b in betas]
@@ -137,7 +137,7 @@ def _end_balance(base: VehicleParams, chord: float, executor: Executor):
     the fitted range are equal and opposite, which is where max |residual| is smallest (mu
     falls with theta_0 at every beta, at nearly the same rate, and the 5-deg residual sits
     between the two)."""
-    (b_low, m_low), (b_high, m_high) = TARGETS[0], TARGETS[-1]
+    (b_low, m_low), (b_high, m_high) = MU_TARGETS[0], MU_TARGETS[-1]
 
     def g(pitch: float) -> float:
         pitch = min(max(float(pitch), PITCH_BOUNDS_DEG[0]), PITCH_BOUNDS_DEG[1])
@@ -179,26 +179,26 @@ def frontier(base: VehicleParams, executor: Executor, chords=FRONTIER_CHORDS_M,
 
 def choose(candidates: list[Candidate], weight_n: float) -> Candidate | None:
     """The balanced choice: among admissible candidates within the goal (max |residual| <=
-    GOAL_MU), the one whose smaller headroom is largest, headrooms being the goal's
-    (GOAL_MU - max |residual|) / GOAL_MU and the lift's (min lift margin) / weight. Along the
+    MU_GOAL), the one whose smaller headroom is largest, headrooms being the goal's
+    (MU_GOAL - max |residual|) / MU_GOAL and the lift's (min lift margin) / weight. Along the
     frontier one grows as the other shrinks, so this lands between "fits best but barely keeps
     the tether off the ground" and "lifts most but sits on the goal's edge". If no candidate
     meets the goal, the admissible one with the smallest max |residual|."""
     admissible = [c for c in candidates if c.admissible]
-    within = [c for c in admissible if c.max_abs_residual <= GOAL_MU]
+    within = [c for c in admissible if c.max_abs_residual <= MU_GOAL]
     if within:
-        return max(within, key=lambda c: min((GOAL_MU - c.max_abs_residual) / GOAL_MU,
+        return max(within, key=lambda c: min((MU_GOAL - c.max_abs_residual) / MU_GOAL,
                                              c.min_lift_margin_n / weight_n))
     return min(admissible, key=lambda c: c.max_abs_residual) if admissible else None
 
 
 def headrooms(c: Candidate, weight_n: float) -> tuple[float, float]:
-    return (GOAL_MU - c.max_abs_residual) / GOAL_MU, c.min_lift_margin_n / weight_n
+    return (MU_GOAL - c.max_abs_residual) / MU_GOAL, c.min_lift_margin_n / weight_n
 
 
 def verify(base: VehicleParams, chord: float, pitch: float,
            executor: Executor) -> tuple[Candidate, list[Equilibrium]]:
-    """The blade at the TARGETS and every VERIFY_BETAS beta (V_w = 10 m/s, l_t = 1000 m)."""
+    """The blade at the MU_TARGETS and every VERIFY_BETAS beta (V_w = 10 m/s, l_t = 1000 m)."""
     betas = _betas(VERIFY_BETAS)
     eqs = list(executor.map(_point, [(base, chord, pitch, b) for b in betas]))
     return candidate_from(chord, pitch, eqs), sorted(eqs, key=lambda e: e.beta_deg)

@@ -15,14 +15,13 @@ from pathlib import Path
 from sitl.model.params import load_params, VehicleParams
 
 from .equilibria_plots import map_figure, profile_figure
-from .equilibria_table import point_row, write_csv, write_profiles
 from .equilibria_sweep import SweepSpec, run_dask, run_local
+from .equilibria_table import point_row, write_csv, write_profiles
+from .paper import REFERENCE_TETHER_M, REFERENCE_WIND_M_S
 
 DEFAULT_BETA = "3:10:0.5"
 DEFAULT_WIND = "8,10,12"
 DEFAULT_TETHER = "500,1000,1500"
-REFERENCE_WIND = 10.0
-REFERENCE_TETHER = 1000.0
 PROFILE_BETAS = (3.0, 4.5, 6.0, 7.0, 8.5, 10.0)
 LIMITS = {"--beta": (-20.0, 30.0, "deg"), "--wind": (0.0, 60.0, "m/s"),
           "--tether": (1.0, 1e5, "m")}
@@ -105,8 +104,8 @@ def _reference(values: tuple, preferred: float) -> float:
 
 def write_figures(points, spec: SweepSpec, params: VehicleParams, out: Path) -> list[Path]:
     rows = [point_row(e) for e in points]
-    wind = _reference(spec.winds_m_s, REFERENCE_WIND)
-    tether = _reference(spec.tethers_m, REFERENCE_TETHER)
+    wind = _reference(spec.winds_m_s, REFERENCE_WIND_M_S)
+    tether = _reference(spec.tethers_m, REFERENCE_TETHER_M)
     at_reference = [e for e in points if e.wind_m_s == wind and e.tether_length_m == tether]
     betas = [b for b in spec.betas_deg if any(abs(b - p) < 1e-9 for p in PROFILE_BETAS)]
     betas = betas or list(spec.betas_deg[:: max(1, len(spec.betas_deg) // 5)])

@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+from .paper import ADMISSIBLE_BETA_RANGE_DEG, MU_TARGETS, REFERENCE_TETHER_M, REFERENCE_WIND_M_S
+
+_MUS = ", ".join(f"{mu:g}" for _, mu in MU_TARGETS)
+_BETAS = ", ".join(f"{beta:g}" for beta, _ in MU_TARGETS)
+_ADMISSIBLE = "{:g}-{:g}".format(*ADMISSIBLE_BETA_RANGE_DEG)
+
 
 def register(sub) -> None:
     """Adds the three subcommands to the `autogyro` subparsers `sub`."""
-    from analysis import calibrate_cli, equilibria_cli, validate_cli
+    from . import calibrate_cli, equilibria_cli, validate_cli
 
     commands = (
         ("equilibria", equilibria_cli,
@@ -20,10 +26,11 @@ def register(sub) -> None:
         ("calibrate", calibrate_cli,
          "fit blade chord and collective pitch to the paper's tip-speed ratios",
          "Searches chord (solidity 0.02-0.10) and collective pitch (0-8 deg) for the best "
-         "match to mu = 0.23, 0.21, 0.17 at beta = 4.5, 5, 7 deg (V_w = 10 m/s, l_t = 1000 m) "
-         "among blades that fly at every beta 4.5-9 deg with the tether clear of the ground: "
-         "coarse grid, trade-off frontier (scipy secant per chord), balanced choice, "
-         "verification. About 20 minutes on 2 cores (4 with --grid-from)."),
+         f"match to mu = {_MUS} at beta = {_BETAS} deg (V_w = {REFERENCE_WIND_M_S:g} m/s, "
+         f"l_t = {REFERENCE_TETHER_M:g} m) among blades that fly at every beta {_ADMISSIBLE} deg "
+         "with the tether clear of the ground: coarse grid, trade-off frontier (scipy secant per "
+         "chord), balanced choice, verification. About 20 minutes on 2 cores (4 with "
+         "--grid-from)."),
         ("validate", validate_cli,
          "check MODEL.md §7's equilibrium trends and write the pass/fail report",
          "Runs the default equilibrium sweep (or reads --csv) and writes a Markdown table, "

@@ -14,10 +14,11 @@ from pathlib import Path
 
 from sitl.model.params import VehicleParams
 
-from .equilibria_cli import (DEFAULT_BETA, DEFAULT_TETHER, DEFAULT_WIND, REFERENCE_TETHER,
-                             REFERENCE_WIND, SweepInputError, Progress, parse_values)
-from .equilibria_table import point_row, read_csv
+from .equilibria_cli import (DEFAULT_BETA, DEFAULT_TETHER, DEFAULT_WIND, SweepInputError,
+                             Progress, parse_values)
 from .equilibria_sweep import SweepSpec, run_local
+from .equilibria_table import point_row, read_csv
+from .paper import REFERENCE_TETHER_M, REFERENCE_WIND_M_S
 from .validation import check_trends
 
 
@@ -80,7 +81,7 @@ def main(args: argparse.Namespace) -> int:
         winds, tethers = spec.winds_m_s, spec.tethers_m
         source = (f"default sweep: beta {DEFAULT_BETA} deg, V_w {DEFAULT_WIND} m/s, "
                   f"l_t {DEFAULT_TETHER} m, default parameters")
-    checks = check_trends(rows, winds, tethers, REFERENCE_WIND, REFERENCE_TETHER)
+    checks = check_trends(rows, winds, tethers, REFERENCE_WIND_M_S, REFERENCE_TETHER_M)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(_report(checks, source, wall), encoding="utf-8")

@@ -3,7 +3,8 @@
 Each check states its criterion and the numbers behind the verdict. Only converged points are
 used; a trend with too few converged points fails with that reason. Tolerances:
 "nearly unchanged" is a spread below 0.01 in mu and 2 % in tension; "near 7 deg" is within 1 deg;
-curve shapes ignore wiggles below FLAT_M (the rotor balance's own noise is ~0.01 m).
+curve shapes ignore wiggles below FLAT_M (the rotor balance's own noise is ~0.01 m). The paper's
+numbers (the mu targets, the altitude maximum, the operating point) come from analysis.paper.
 """
 
 from __future__ import annotations
@@ -12,14 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MU_TARGETS = ((4.5, 0.23), (5.0, 0.21), (7.0, 0.17))
-MU_GOAL = 0.01
-PEAK_BETA_DEG = 7.0
+from .paper import (ADMISSIBLE_BETA_RANGE_DEG, ALTITUDE_PEAK_BETA_DEG, MU_AT_ALTITUDE_PEAK,
+                    MU_GOAL, MU_TARGETS, MU_VALID_RANGE, REFERENCE_TETHER_M, REFERENCE_WIND_M_S)
+
 PEAK_TOLERANCE_DEG = 1.0
 FLAT_M = 0.1
 MU_SPREAD = 0.01
 TENSION_SPREAD = 0.02
-ADMISSIBLE_BETAS = (4.5, 9.0)
 
 
 @dataclass(frozen=True)
@@ -75,27 +75,31 @@ def _mu_targets(rows, wind, tether):
 
 
 def _mu_range(rows):
+    low, high = MU_VALID_RANGE
+    line = f"{low:g} < mu < {high:g} always"
     mus = [r[f"mu_{x}"] for r in rows if r["status"] == "converged" for x in "ABDE"]
     if not mus:
-        return TrendCheck("0.1 < mu < 0.5 always", "every rotor at every converged point",
-                          "no converged point", False)
-    return TrendCheck("0.1 < mu < 0.5 always", "every rotor at every converged point",
+        return TrendCheck(line, "every rotor at every converged point", "no converged point",
+                          False)
+    return TrendCheck(line, "every rotor at every converged point",
                       f"mu in [{min(mus):.4f}, {max(mus):.4f}] over {len(mus) // 4} points",
-                      0.1 < min(mus) and max(mus) < 0.5)
+                      low < min(mus) and max(mus) < high)
 
 
 def _admissible(rows, wind, tether):
+    low, high = ADMISSIBLE_BETA_RANGE_DEG
     inside = [r for r in rows if r["wind_m_s"] == wind and r["tether_m"] == tether
-              and ADMISSIBLE_BETAS[0] - 1e-9 <= r["beta_deg"] <= ADMISSIBLE_BETAS[1] + 1e-9]
+              and low - 1e-9 <= r["beta_deg"] <= high + 1e-9]
     bad = [r for r in inside if r["status"] != "converged" or r["lift_margin_n"] < 0.0]
     margins = [r["lift_margin_n"] for r in inside if r["status"] == "converged"]
     numbers = (f"{len(inside)} points, min lift margin {min(margins):.1f} N" if margins
                else "no converged point")
     if bad:
         numbers += "; fails at beta " + ", ".join(f"{r['beta_deg']:g}" for r in bad)
-    return TrendCheck("the vehicle flies at every beta 4.5-9 deg with the tether clear of the "
-                      "ground (admissibility)",
-                      "converged and V - w l_t >= 0 at every sweep beta in [4.5, 9] deg",
+    return TrendCheck(f"the vehicle flies at every beta {low:g}-{high:g} deg with the tether "
+                      "clear of the ground (admissibility)",
+                      "converged and V - w l_t >= 0 at every sweep beta in "
+                      f"[{low:g}, {high:g}] deg",
                       numbers, bool(inside) and not bad)
 
 
@@ -113,13 +117,15 @@ def _peak(rows, wind, tether):
                    f"single interior peak (steps < {FLAT_M} m ignored)",
                    f"z_c {z[0]:.1f} m at {beta[0]:g} deg, max {z[k]:.1f} m at {beta[k]:g} deg, "
                    f"{z[-1]:.1f} m at {beta[-1]:g} deg", shaped),
-        TrendCheck("the maximum is near beta = 7 deg",
-                   f"|beta_max - {PEAK_BETA_DEG:g}| <= {PEAK_TOLERANCE_DEG:g} deg",
+        TrendCheck(f"the maximum is near beta = {ALTITUDE_PEAK_BETA_DEG:g} deg",
+                   f"|beta_max - {ALTITUDE_PEAK_BETA_DEG:g}| <= {PEAK_TOLERANCE_DEG:g} deg",
                    f"beta_max = {beta[k]:g} deg (z_c within 1 m of the max over "
                    f"{beta[z > z[k] - 1.0].min():g}-{beta[z > z[k] - 1.0].max():g} deg)",
-                   abs(beta[k] - PEAK_BETA_DEG) <= PEAK_TOLERANCE_DEG),
-        TrendCheck("mu ~ 0.17 at the maximum", f"|mu(beta_max) - 0.17| <= {MU_GOAL}",
-                   f"mu = {mu[k]:.4f} at {beta[k]:g} deg", abs(mu[k] - 0.17) <= MU_GOAL),
+                   abs(beta[k] - ALTITUDE_PEAK_BETA_DEG) <= PEAK_TOLERANCE_DEG),
+        TrendCheck(f"mu ~ {MU_AT_ALTITUDE_PEAK} at the maximum",
+                   f"|mu(beta_max) - {MU_AT_ALTITUDE_PEAK}| <= {MU_GOAL}",
+                   f"mu = {mu[k]:.4f} at {beta[k]:g} deg",
+                   abs(mu[k] - MU_AT_ALTITUDE_PEAK) <= MU_GOAL),
         TrendCheck("x_c mirrors z_c (falls, then rises)",
                    "single interior minimum within 1 deg of z_c's maximum",
                    f"min x_c {x[kx]:.1f} m at {beta[kx]:g} deg",
@@ -198,8 +204,8 @@ def _spread(rows, key, pairs, what, limit, relative):
                       bool(spread.max() <= limit))
 
 
-def check_trends(rows: list[dict], winds, tethers, wind0: float = 10.0,
-                 tether0: float = 1000.0) -> list[TrendCheck]:
+def check_trends(rows: list[dict], winds, tethers, wind0: float = REFERENCE_WIND_M_S,
+                 tether0: float = REFERENCE_TETHER_M) -> list[TrendCheck]:
     """Every MODEL.md §7 equilibrium line on the sweep's rows."""
     at_wind = [(w, tether0) for w in winds]
     at_tether = [(wind0, t) for t in tethers]

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from analysis import calibration as cal
+from analysis.paper import MU_GOAL, MU_TARGETS
 from sitl.model.params import describe_params
 
 # docs/calibration.md: mu of the default blade at (4.5, 5, 7) deg, V_w = 10 m/s, l_t = 1000 m
@@ -25,7 +26,7 @@ def default_blade(params):
 
 def test_defaults_hit_the_paper_mu_within_the_goal(default_blade):
     assert not default_blade.failure
-    assert np.all(np.abs(default_blade.residuals) <= cal.GOAL_MU), default_blade.residuals
+    assert np.all(np.abs(default_blade.residuals) <= MU_GOAL), default_blade.residuals
 
 
 def test_defaults_are_the_documented_calibration(default_blade):
@@ -68,7 +69,7 @@ def test_balanced_pitch_equalises_the_end_residuals(monkeypatch):
 
 
 def test_choice_balances_goal_and_lift_headroom_else_takes_the_best_fit():
-    targets = np.array([m for _, m in cal.TARGETS])
+    targets = np.array([m for _, m in MU_TARGETS])
     assert _candidate(0.1, 3.0, targets).admissible
     assert not _candidate(0.1, 3.0, targets, margin=-1.0).admissible
     failed = _candidate(0.1, 3.0, [math.nan] * 3, failure="beta 9: infeasible")
