@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from analysis.paper import MU_VALID_RANGE
 from gcs_tools.offline import SIGNALS, run_offline
 from gcs_tools.scenario import scenario_from_dict
 from sitl.model.equilibrium import (CONVERGED, INFEASIBLE, NOT_CONVERGED, PROFILE_POINTS,
@@ -26,7 +27,8 @@ def test_converged_point_reports_every_quantity(by_length, params):
     assert s.tether_regime == "suspended" and s.tether_clear and s.lift_margin_n > 0.0
     for field in (s.mu, s.omega_rad_s, s.u_nm, s.thrust_n):
         assert field.shape == (4,) and np.all(np.isfinite(field))
-    assert np.all((0.1 < s.mu) & (s.mu < 0.5))
+    low, high = MU_VALID_RANGE
+    assert np.all((low < s.mu) & (s.mu < high))
     assert np.all((s.u_nm >= -1.0) & (s.u_nm <= 0.0)) and s.u_nm[0] < 0.0
     assert np.all(np.abs(s.moment_residual_nm) < 0.05) and abs(s.side_force_n) < 1.0
     assert s.tension_n == pytest.approx(math.hypot(s.tether_horizontal_n, s.tether_vertical_n))
