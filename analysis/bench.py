@@ -66,7 +66,7 @@ def run_benchmark(dt_s: float = DEFAULT_DT_S, sim_seconds: float = 20.0, repeats
     wind, u = model.default_wind, np.zeros(layout.N_ROTORS)
     x = model.advance(representative_state(model.params), 0.0, dt_s, int(2.0 / dt_s), u, wind).x
     args = model._args()
-    passes = _evaluate_many(1, x, u, wind, *args)  # compile, or load from the cache
+    _evaluate_many(1, x, u, wind, *args)  # compile, or load from the cache
     per_eval = _best_of(repeats, lambda: _evaluate_many(n_evaluations, x, u, wind, *args))
     passes = _evaluate_many(100, x, u, wind, *args)
     n_steps = int(round(sim_seconds / dt_s))

@@ -2,8 +2,8 @@
 
     python -m analysis.model_figures docs/figures     # writes vehicle.png and step_size.png
 
-matplotlib is needed only here (it is not a dependency of the model); it is imported inside the
-functions, with the non-interactive Agg backend.
+matplotlib is not a dependency of the model; it is imported inside the functions, with the
+non-interactive Agg backend (analysis.agg_pyplot).
 """
 
 from __future__ import annotations
@@ -22,24 +22,18 @@ from sitl.model.params import VehicleParams
 from sitl.model.states import representative_state
 from sitl.model.tether import catenary_profile
 
-from .bench import step_study_rows
+from .agg_pyplot import pyplot
+from .bench import DEFAULT_DT_S, step_study_rows
 
 FIGSIZE_IN = (12.0, 5.0)
 DPI = 120
-DEFAULT_STEP_MS = 10.0
+DEFAULT_STEP_MS = DEFAULT_DT_S * 1000.0
 
 _ROTOR_COLORS = {"A": "tab:blue", "B": "tab:orange", "D": "tab:green", "E": "tab:purple"}
 _ERROR_SERIES = (("position_m", "position (m)", "o"),
                  ("attitude_deg", "attitude (deg)", "s"),
                  ("flap_deg", "flap (deg)", "^"),
                  ("rotor_speed_rad_s", "rotor speed (rad/s)", "D"))
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 # --- geometry -------------------------------------------------------------------------------
@@ -67,7 +61,7 @@ def _vehicle_geometry(params: VehicleParams, x: np.ndarray) -> dict:
 
 
 def _arc_arrow(ax, centre, radius, start_deg, sweep_deg, color, lw=1.8):
-    """A circular arc about `centre` with an arrow head at its end (sweep > 0: counter-clockwise)."""
+    """A circular arc about `centre`, an arrow head at its end (sweep > 0: counter-clockwise)."""
     from matplotlib.patches import FancyArrowPatch
     angles = np.radians(np.linspace(start_deg, start_deg + sweep_deg, 40))
     xs = centre[0] + radius * np.cos(angles)
@@ -282,7 +276,7 @@ def _side_inset(ax, params, x, geo, s, z, cos_heading) -> None:
 
 def draw_vehicle(path, params: VehicleParams | None = None) -> None:
     """Top view of the vehicle and side view of the tethered system at the representative state."""
-    plt = _pyplot()
+    plt = pyplot()
     params = params or VehicleParams()
     x = representative_state(params)
     geo = _vehicle_geometry(params, x)
@@ -305,7 +299,7 @@ def draw_vehicle(path, params: VehicleParams | None = None) -> None:
 # --- figure 2: the step-size study ----------------------------------------------------------
 def draw_step_study(path, rows, t_end_s: float = 10.0) -> None:
     """Log-log RK4 error vs step, one line per error measure, slope-4 guide, default step marked."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = sorted(rows, key=lambda r: r["dt_ms"])
     dt = np.array([r["dt_ms"] for r in rows], dtype=float)
     fig, ax = plt.subplots(figsize=(11.0, 5.0))
