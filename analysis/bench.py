@@ -14,13 +14,13 @@ import numpy as np
 from numba import njit
 
 from mavlink_io.endpoint import free_udp_ports
-from .model import layout
-from .model.derivative import evaluate
-from .model.model import DivergenceError, Model
-from .model.packing import N_OUT, OUT_INFLOW_PASSES
-from .model.params import VehicleParams, load_params
-from .model.simulation import reference_solution, simulate
-from .model.states import representative_state
+from sitl.model import layout
+from sitl.model.derivative import evaluate
+from sitl.model.model import DivergenceError, Model
+from sitl.model.packing import N_OUT, OUT_INFLOW_PASSES
+from sitl.model.params import VehicleParams, load_params
+from sitl.model.simulation import reference_solution, simulate
+from sitl.model.states import representative_state
 
 DEFAULT_DT_S = 0.01  # chosen by the step-size study (docs/step_size.md)
 
@@ -66,7 +66,7 @@ def run_benchmark(dt_s: float = DEFAULT_DT_S, sim_seconds: float = 20.0, repeats
     wind, u = model.default_wind, np.zeros(layout.N_ROTORS)
     x = model.advance(representative_state(model.params), 0.0, dt_s, int(2.0 / dt_s), u, wind).x
     args = model._args()
-    passes = _evaluate_many(1, x, u, wind, *args)  # compile, or load from the cache
+    _evaluate_many(1, x, u, wind, *args)  # compile, or load from the cache
     per_eval = _best_of(repeats, lambda: _evaluate_many(n_evaluations, x, u, wind, *args))
     passes = _evaluate_many(100, x, u, wind, *args)
     n_steps = int(round(sim_seconds / dt_s))
