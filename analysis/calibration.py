@@ -2,17 +2,17 @@
 
 Targets (analysis.paper.MU_TARGETS, at the paper's operating point V_w = 10 m/s, l_t = 1000 m):
 mu = 0.23 at beta = 4.5 deg, 0.21 at 5 deg, 0.17 at 7 deg (mu averaged over the four rotors and
-over four revolutions). Admissible (analysis.paper.ADMISSIBLE_BETA_RANGE_DEG, MODEL.md §7): the
+over four revolutions). Admissible (analysis.paper.ADMISSIBLE_BETA_RANGE_DEG, docs/model.md §12): the
 vehicle flies at every beta from 4.5 to 9 deg with the tether clear of the ground, i.e. the
 equilibrium converges and the lift margin V - w l_t is >= 0. The net lift grows with beta over
 that range, so the candidates are screened at its two ends and the chosen one is verified on the
 whole range (VERIFY_BETAS).
 
-Search, within MODEL.md §4's bounds (solidity 0.02-0.10, theta_0 0-8 deg):
+Search, within docs/model.md §11's bounds (solidity 0.02-0.10, theta_0 0-8 deg):
 1. a coarse grid over (c, theta_0): where the vehicle flies at all, and the shape of mu;
 2. the trade-off frontier: at each of FRONTIER_CHORDS_M, the theta_0 of least max |residual|
    (scipy secant, see balanced_pitch); smaller chords match the paper's mu slope better but
-   lift less (MODEL.md §7);
+   lift less (docs/model.md §12);
 3. the choice (see choose), rounded to ROUND_CHORD_M and ROUND_PITCH_DEG;
 4. verification of the rounded choice over VERIFY_BETAS.
 Every point costs one rotor balance per beta (trim.balance_rotors, ~3 s), run on a process pool.

@@ -32,9 +32,9 @@ def register(sub) -> None:
          "chord), balanced choice, verification. About 20 minutes on 2 cores (4 with "
          "--grid-from)."),
         ("validate", validate_cli,
-         "check MODEL.md §7's equilibrium trends and write the pass/fail report",
+         "check docs/model.md §12's equilibrium trends and write the pass/fail report",
          "Runs the default equilibrium sweep (or reads --csv) and writes a Markdown table, "
-         "one line per MODEL.md §7 trend with its criterion, its numbers and PASS/FAIL. "
+         "one line per docs/model.md §12 trend with its criterion, its numbers and PASS/FAIL. "
          "Exits 1 if a trend fails."),
     )
     for name, module, help_text, description in commands:

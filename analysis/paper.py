@@ -2,7 +2,7 @@
 
 Calibration fits to MU_TARGETS; validation checks the trends the paper reports against these
 numbers. The last two names are not the paper's: they are the rules this project reads the paper
-by (MODEL.md §7), kept here so that calibration and validation share them.
+by (docs/model.md §12), kept here so that calibration and validation share them.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ MU_AT_ALTITUDE_PEAK = 0.17
 MU_TARGETS = ((4.5, 0.23), (5.0, 0.21), (ALTITUDE_PEAK_BETA_DEG, MU_AT_ALTITUDE_PEAK))
 """(beta deg, mu): the paper's tip-speed ratios at the operating point, mu averaged over the four
 rotors. 0.23 at 4.5 deg and 0.21 at 5 deg: section Simulation Results, Fig. Rs2_states(d); 0.17 at
-7 deg: the altitude maximum above. The calibration fits to these three only (MODEL.md §7)."""
+7 deg: the altitude maximum above. The calibration fits to these three only (docs/model.md §12)."""
 
 MU_VALID_RANGE = (0.1, 0.5)
 """The range of mu inside which momentum theory holds, which the paper's mu stays in: section
@@ -36,5 +36,5 @@ MU_GOAL = 0.01
 MU_GOAL (the calibration's goal, docs/calibration.md, and the validation's criterion)."""
 
 ADMISSIBLE_BETA_RANGE_DEG = (4.5, 9.0)
-"""Not the paper's: MODEL.md §7's admissibility rule, the vehicle flies at every beta in this
+"""Not the paper's: docs/model.md §12's admissibility rule, the vehicle flies at every beta in this
 range at the operating point with the tether clear of the ground."""

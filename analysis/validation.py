@@ -1,4 +1,4 @@
-"""MODEL.md §7's equilibrium trends, checked on sweep rows (analysis.equilibria_table rows).
+"""docs/model.md §12's equilibrium trends, checked on sweep rows (analysis.equilibria_table rows).
 
 Each check states its criterion and the numbers behind the verdict. Only converged points are
 used; a trend with too few converged points fails with that reason. Tolerances:
@@ -24,7 +24,7 @@ TENSION_SPREAD = 0.02
 
 @dataclass(frozen=True)
 class TrendCheck:
-    line: str  # the MODEL.md §7 statement
+    line: str  # the docs/model.md §12 statement
     criterion: str
     numbers: str
     passed: bool
@@ -206,7 +206,7 @@ def _spread(rows, key, pairs, what, limit, relative):
 
 def check_trends(rows: list[dict], winds, tethers, wind0: float = REFERENCE_WIND_M_S,
                  tether0: float = REFERENCE_TETHER_M) -> list[TrendCheck]:
-    """Every MODEL.md §7 equilibrium line on the sweep's rows."""
+    """Every docs/model.md §12 equilibrium line on the sweep's rows."""
     at_wind = [(w, tether0) for w in winds]
     at_tether = [(wind0, t) for t in tethers]
     checks = _mu_targets(rows, wind0, tether0)

@@ -1,6 +1,6 @@
 """The run's MCAP log: one clock (simulation time, ns), crash-safe writing, recovery, a summary.
 
-Channels (INTERFACES.md, MCAP logs):
+Channels (docs/interfaces.md, MCAP logs):
     /mavlink/raw/<link>/<rx|tx>   raw MAVLink 2 frames as sent or received (encoding `mavlink`)
     /mavlink/<link>/<rx|tx>/<TYPE>   each decoded message as JSON
     /truth, /estimate, /controller, /reference, /events   flat JSON records (NaN -> null)

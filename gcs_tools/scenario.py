@@ -160,7 +160,7 @@ def _action(index: int, raw: Any, duration: float) -> Action:
     if "t_s" not in raw:
         raise ScenarioError(f"{where}: missing t_s (the simulated time of the action, s)")
     t = _number(f"{where} t_s", raw["t_s"], 0.0, duration, "s")
-    changes = {k: _number(f"{where} {k}", v, ACTIONS[k].low, ACTIONS[k].high, ACTIONS[k].unit)
+    changes = {k: _number(f"{where} {k}", v, ACTIONS[k].low, ACTIONS[k].high)
                for k, v in raw.items() if k != "t_s"}
     if not changes:
         raise ScenarioError(f"{where} changes nothing; set one of {', '.join(ACTION_KEYS)}")
@@ -203,7 +203,7 @@ def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") 
     initial = _table(data, "initial")
     _only("[initial]", initial, ["beta_ref_deg"])
     beta = _number("[initial] beta_ref_deg", initial.get("beta_ref_deg", 4.5),
-                   ACTIONS["beta_ref_deg"].low, ACTIONS["beta_ref_deg"].high, "deg")
+                   ACTIONS["beta_ref_deg"].low, ACTIONS["beta_ref_deg"].high)
     rate, gains = _gains(_table(data, "controller"))
     sim = _table(data, "simulation")
     _only("[simulation]", sim, ["dt_ms", "record_interval_s"])

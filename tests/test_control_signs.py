@@ -1,4 +1,4 @@
-"""Open-loop braking signs on the full free-flying model (MODEL.md §1-§2): they are what makes
+"""Open-loop braking signs on the full free-flying model (docs/model.md §1-§2): they are what makes
 the paper's control law stabilising. Each test compares a braked run with an unbraked one."""
 
 import numpy as np

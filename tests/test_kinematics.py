@@ -1,4 +1,4 @@
-"""Frame conventions of MODEL.md §1, each a consequence of the paper's rotation matrices."""
+"""Frame conventions of docs/model.md §1, each a consequence of the paper's rotation matrices."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Parameter files: defaults from MODEL.md, TOML overrides, and one clear line per mistake."""
+"""Parameter files: defaults from docs/model.md, TOML overrides, and one clear line per mistake."""
 
 from dataclasses import FrozenInstanceError
 

@@ -1,4 +1,4 @@
-"""The MODEL.md §7 trend checks pass on rows that show the trends and fail on rows that do not."""
+"""The docs/model.md §12 trend checks pass on rows that show the trends and fail on rows that do not."""
 
 from analysis.validation import check_trends
 

@@ -9,7 +9,7 @@ chi turn everything about the axes x2, y1, Z through C; psi_i turns rotor i abou
 hub; theta turns one blade about -y_a through its hinge. So the frame block collapses to the
 composite mass, first moment and inertia about C, and each rotor and blade adds a few vectors.
 
-Bodies [MODEL.md §2]: the frame (its arms' inertia about C), four hub discs spinning about z2,
+Bodies [docs/model.md §2]: the frame (its arms' inertia about C), four hub discs spinning about z2,
 and slender-rod blades from the flap hinge at r_h to the tip R.
 """
 

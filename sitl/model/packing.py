@@ -60,7 +60,7 @@ class PackedModel(NamedTuple):
 
 
 def hub_positions(spacing_m: float, height_m: float) -> np.ndarray:
-    """Rotor A upwind (-x2), B downwind (+x2), D at +y2, E at -y2 (MODEL.md §2) [assumed]."""
+    """Rotor A upwind (-x2), B downwind (+x2), D at +y2, E at -y2 (docs/model.md §2) [assumed]."""
     h = spacing_m / 2.0
     return np.array([[-h, 0.0, height_m], [h, 0.0, height_m],
                      [0.0, h, height_m], [0.0, -h, height_m]])

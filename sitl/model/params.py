@@ -1,7 +1,7 @@
 """Vehicle and environment parameters: frozen dataclasses, loadable from TOML, validated on load.
 
 Every field carries its unit, its allowed range and its provenance in `field(metadata=...)`:
-"paper" (Table 1 or the text of Noboni & Das 2026), "assumed" (MODEL.md fixes a default the paper
+"paper" (Table 1 or the text of Noboni & Das 2026), "assumed" (the original design notes fix a default the paper
 omits) or "calibrated" (fitted to the paper's published results, see docs/calibration.md).
 Angles are stored in degrees where a person types them (TOML) and converted once when packed.
 """
@@ -28,7 +28,7 @@ def parameter(default: float | int, unit: str, low: float, high: float, source: 
 
 @dataclass(frozen=True)
 class AirframeParams:
-    """The rigid frame and the four hubs (MODEL.md §2)."""
+    """The rigid frame and the four hubs (docs/model.md §2)."""
 
     frame_mass_kg: float = parameter(27.2, "kg", 0.1, 1e4, "paper", "frame mass m_f")
     hub_mass_kg: float = parameter(1.0, "kg", 1e-3, 1e3, "paper", "mass of one hub m_h")
@@ -80,7 +80,7 @@ class AirfoilParams:
 
 @dataclass(frozen=True)
 class TetherParams:
-    """Elastic catenary tether from the ground anchor O to the frame centre C (MODEL.md §5)."""
+    """Elastic catenary tether from the ground anchor O to the frame centre C (docs/model.md §6)."""
 
     length_m: float = parameter(1000.0, "m", 1.0, 1e5, "paper", "unstretched tether length l_t")
     linear_density_kg_per_m: float = parameter(0.022, "kg/m", 1e-5, 10.0, "paper",

@@ -1,6 +1,6 @@
 """Trim: put the vehicle near its equilibrium for a pitch reference, wind and tether length.
 
-What it solves (a quasi-static trim, MODEL.md §7's "one rotor time-marched" idea for all four):
+What it solves (a quasi-static trim, docs/model.md §12's "one rotor time-marched" idea for all four):
 1. Rotors. In uniform wind the rotor loads do not depend on where the vehicle is, only on its
    attitude. So the frame is held at (xi, beta, chi) = (0, beta_r, wind heading) and the 52-state
    model is run with the frame's six coordinates locked until every rotor reaches its periodic
