@@ -1,7 +1,7 @@
 """What a run shows: the scenario's checks and the summary figures compared with the paper.
 
-Both read only the time series (signal name -> array), so the offline runner and, later, the
-logs of the full MAVLink chain are judged by the same code.
+Both read only the time series (signal name -> array), so the offline runner and the logs of
+the full MAVLink chain are judged by the same code.
 """
 
 from __future__ import annotations

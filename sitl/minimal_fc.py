@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink
 from mavlink_io.hil import encode_controls
-from mavlink_io.endpoint import LOOPBACK, MavlinkEndpoint, mavlink
+from mavlink_io.identity import FC_COMPONENT_ID, LOOPBACK, SPIN_S, SYSTEM_ID
 
 BASE_BRAKES_NM = np.array([-0.41, 0.0, -0.21, -0.21])  # near the trim's steady braking
 PITCH_RATE_GAIN = 2.0  # Nm per rad/s of pitch rate on rotor A
-SPIN_S = 0.002  # poll this long before sleeping (see MavlinkEndpoint.receive)
 
 
 def brakes_for(sensor) -> np.ndarray:
@@ -32,7 +32,8 @@ def brakes_for(sensor) -> np.ndarray:
 
 
 def serve(sitl_port: int, drop: float, seed: int, idle_exit_s: float, host: str = LOOPBACK) -> int:
-    link = MavlinkEndpoint(remote=(host, sitl_port), system_id=1, component_id=1)
+    link = MavlinkEndpoint(remote=(host, sitl_port), system_id=SYSTEM_ID,
+                           component_id=FC_COMPONENT_ID)
     rng = np.random.default_rng(seed)
     heartbeat = link.mav.heartbeat_encode(mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_GENERIC,
                                           0, 0, mavlink.MAV_STATE_ACTIVE)

@@ -19,7 +19,7 @@ from mavlink_io.conventions import to_frd
 from ._arrays import frozen_vector
 from .params import ImuParams
 
-STANDARD_GRAVITY_M_S2 = 9.81  # the model's g (EnvironmentParams default)
+MODEL_GRAVITY_M_S2 = 9.81  # the model's g (EnvironmentParams default), not standard gravity
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class ImuReading:
         object.__setattr__(self, "gyro_frd_rad_s", frozen_vector(self.gyro_frd_rad_s))
 
 
-def specific_force_frd(truth, gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> np.ndarray:
+def specific_force_frd(truth, gravity_m_s2: float = MODEL_GRAVITY_M_S2) -> np.ndarray:
     """Error-free accelerometer reading (m/s^2, FRD): to_frd(C_f (a - (0, 0, -g)))."""
     g_vec = np.array([0.0, 0.0, -gravity_m_s2])
     f_inertial = np.asarray(truth.acceleration_m_s2, dtype=float) - g_vec
@@ -69,7 +69,7 @@ def imu_initial_state(params: ImuParams, rng: np.random.Generator | None = None)
 
 
 def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generator,
-               dt_s: float | None = None, gravity_m_s2: float = STANDARD_GRAVITY_M_S2,
+               dt_s: float | None = None, gravity_m_s2: float = MODEL_GRAVITY_M_S2,
                ) -> tuple[ImuReading, ImuState]:
     """One sample and the advanced bias state.
 

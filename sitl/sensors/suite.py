@@ -11,7 +11,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .imu import STANDARD_GRAVITY_M_S2
+from .imu import MODEL_GRAVITY_M_S2
 from .registry import MODELS, SampleContext, SensorParams, initial_states
 from .schedule import DEFAULT_PHYSICS_RATE_HZ, SensorSchedule, fields_updated_bits
 
@@ -49,7 +49,7 @@ class SensorSuite:
 
     params: SensorParams = field(default_factory=SensorParams)
     physics_rate_hz: int = DEFAULT_PHYSICS_RATE_HZ
-    gravity_m_s2: float = STANDARD_GRAVITY_M_S2
+    gravity_m_s2: float = MODEL_GRAVITY_M_S2
     require_even_spacing: bool = False
     schedule: SensorSchedule = field(init=False, repr=False, compare=False)
 

@@ -1,0 +1,48 @@
+"""The README's commands stay true: CI runs its test command verbatim, and every `autogyro`
+command line it shows parses with today's options (a renamed option fails here, not for a
+reader)."""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from gcs_tools.cli import build_parser
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def _code_lines() -> list[str]:
+    blocks = re.findall(r"```(?:sh)?\n(.*?)```", README, flags=re.S)
+    return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
+
+
+def test_ci_runs_the_readmes_test_command_verbatim():
+    test_command = next(line for line in _code_lines() if line.endswith("-m pytest"))
+    assert test_command in (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+
+
+def test_the_readmes_two_setup_commands_install_then_run():
+    lines = _code_lines()
+    flagship = next(line for line in lines if line.startswith("python3 -m venv") and
+                    "autogyro run" in line)
+    assert "scenarios/paper_pitch_step.toml" in flagship
+    assert any(line.startswith("python3 -m venv") and line.endswith("-m pytest")
+               for line in lines)
+
+
+AUTOGYRO_LINES = sorted({line.split("#")[0].strip() for line in _code_lines()
+                         if line.startswith("autogyro ")})
+
+
+@pytest.mark.parametrize("line", AUTOGYRO_LINES)
+def test_every_autogyro_line_in_the_readme_parses(line):
+    words = shlex.split(line)[1:]
+    if "--help" in words or "--version" in words:
+        return  # argparse would exit; these always parse
+    args = build_parser().parse_args(words)
+    assert callable(args.run)
