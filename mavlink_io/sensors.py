@@ -11,7 +11,7 @@ HIL_SENSOR.fields_updated (MAVLink's HIL_SENSOR_UPDATED_FLAGS) has bit i for the
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 HIL_SENSOR_FIELDS = ("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag", "ymag", "zmag",
                      "abs_pressure", "diff_pressure", "pressure_alt", "temperature")
@@ -41,16 +41,15 @@ class SensorSpec:
     watched: tuple[str, ...]
     stuck_samples: int
     stale_s: float
+    #: its fields_updated bits in HIL_SENSOR (0 for a sensor carried by another message)
+    bits: int = field(init=False)
+    #: the bits that say a HIL_SENSOR carries a fresh reading of it
+    fresh_bits: int = field(init=False)
 
-    @property
-    def bits(self) -> int:
-        """Its fields_updated bits in HIL_SENSOR (0 for a sensor carried by another message)."""
-        return hil_bits(self.fields) if self.message == "HIL_SENSOR" else 0
-
-    @property
-    def fresh_bits(self) -> int:
-        """The bits that say a HIL_SENSOR carries a fresh reading of it."""
-        return hil_bits(self.watched) if self.message == "HIL_SENSOR" else 0
+    def __post_init__(self) -> None:  # computed once: the flight controller reads them per sample
+        in_hil_sensor = self.message == "HIL_SENSOR"
+        object.__setattr__(self, "bits", hil_bits(self.fields) if in_hil_sensor else 0)
+        object.__setattr__(self, "fresh_bits", hil_bits(self.watched) if in_hil_sensor else 0)
 
 
 SENSORS = (
