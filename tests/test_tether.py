@@ -16,10 +16,7 @@ from moorpy.Catenary import catenary as moorpy_catenary
 from sitl.model import tether
 from sitl.model.tether import (
     REGIME_NAMES,
-    SLACK_PILE,
-    SUSPENDED,
-    TOUCHDOWN,
-    VERTICAL,
+    CatenaryCode,
     CatenarySolution,
     TetherError,
     catenary_geometry,
@@ -63,14 +60,15 @@ def naive_touchdown(H, V):
     return l_p, z_c
 
 
-NAIVE = {SUSPENDED: naive_suspended, TOUCHDOWN: naive_touchdown}
+NAIVE = {CatenaryCode.SUSPENDED: naive_suspended, CatenaryCode.TOUCHDOWN: naive_touchdown}
 
 
 # --------------------------------------------------------------------------
 # Agreement with MoorPy
 # --------------------------------------------------------------------------
 
-MOORPY_PROFILE_TO_REGIME = {1: SUSPENDED, 2: TOUCHDOWN, 4: SLACK_PILE}
+MOORPY_PROFILE_TO_REGIME = {1: CatenaryCode.SUSPENDED, 2: CatenaryCode.TOUCHDOWN,
+                            4: CatenaryCode.SLACK_PILE}
 
 # heavy slack (slack pile, touchdown) through nearly taut to stretched
 MOORPY_GRID = [
@@ -103,7 +101,7 @@ def test_matches_moorpy(l_p, z_c):
             l_p, z_c, guess=(2.0 * H, 2.0 * V))
     assert profile in MOORPY_PROFILE_TO_REGIME, "MoorPy did not really solve"
     assert code == MOORPY_PROFILE_TO_REGIME[profile]
-    if code == SLACK_PILE:
+    if code == CatenaryCode.SLACK_PILE:
         assert H == 0.0 and H_ref == 0.0
     else:
         assert H == pytest.approx(H_ref, rel=1e-6)
@@ -122,16 +120,16 @@ def test_matches_moorpy(l_p, z_c):
 
 REGIME_STATES = [
     # touchdown: heavy slack to lightly lifted
-    ((900.0, 300.0), TOUCHDOWN),
-    ((990.0, 100.0), TOUCHDOWN),
-    ((999.0, 10.0), TOUCHDOWN),
-    ((1000.5, 0.5), TOUCHDOWN),
+    ((900.0, 300.0), CatenaryCode.TOUCHDOWN),
+    ((990.0, 100.0), CatenaryCode.TOUCHDOWN),
+    ((999.0, 10.0), CatenaryCode.TOUCHDOWN),
+    ((1000.5, 0.5), CatenaryCode.TOUCHDOWN),
     # suspended: slack, typical flight, stretched
-    ((400.0, 900.0), SUSPENDED),
-    (polar(0.9995, 30.0), SUSPENDED),
-    (polar(1.001, 20.0), SUSPENDED),
-    (polar(1.01, 60.0), SUSPENDED),
-    ((17.4, 999.5), SUSPENDED),
+    ((400.0, 900.0), CatenaryCode.SUSPENDED),
+    (polar(0.9995, 30.0), CatenaryCode.SUSPENDED),
+    (polar(1.001, 20.0), CatenaryCode.SUSPENDED),
+    (polar(1.01, 60.0), CatenaryCode.SUSPENDED),
+    ((17.4, 999.5), CatenaryCode.SUSPENDED),
 ]
 
 
@@ -150,13 +148,13 @@ def test_solution_satisfies_regime_equations(geometry, expected_code):
 
 def test_slack_pile_and_vertical_satisfy_their_equations():
     H, V, code = catenary_hv(600.0, 100.0, *PARAMS)
-    assert code == SLACK_PILE and H == 0.0
+    assert code == CatenaryCode.SLACK_PILE and H == 0.0
     L_s = V / W
     assert L_s + W * L_s ** 2 / (2.0 * EA) == pytest.approx(100.0, abs=1e-12)
     assert 600.0 <= L - L_s
 
     H, V, code = catenary_hv(0.0, 1000.5, *PARAMS)
-    assert code == VERTICAL and H == 0.0
+    assert code == CatenaryCode.VERTICAL and H == 0.0
     assert L + (V * L - W * L * L / 2.0) / EA == pytest.approx(1000.5, abs=1e-12)
 
 
@@ -176,10 +174,10 @@ def test_jacobian_matches_central_differences(geometry, expected_code):
 
 def test_vertical_jacobian_is_the_small_H_limit():
     H, V, code = catenary_hv(0.0, 1000.5, *PARAMS)
-    assert code == VERTICAL
+    assert code == CatenaryCode.VERTICAL
     dl_dH, dl_dV, dz_dH, dz_dV = catenary_jacobian(H, V, *PARAMS, code)
     h = 1e-6
-    near = catenary_jacobian(h, V, *PARAMS, SUSPENDED)
+    near = catenary_jacobian(h, V, *PARAMS, CatenaryCode.SUSPENDED)
     assert dl_dH == pytest.approx(near[0], rel=1e-6)
     assert dz_dV == pytest.approx(L / EA, rel=1e-12)
     assert dl_dV == 0.0 and dz_dH == 0.0
@@ -205,7 +203,7 @@ def test_near_taut_tension_is_dominated_by_stretch():
 def test_near_vertical_is_continuous_with_vertical(z_c):
     H0, V0, code0 = catenary_hv(0.0, z_c, *PARAMS)
     H1, V1, code1 = catenary_hv(1e-6, z_c, *PARAMS)
-    assert (code0, code1) == (VERTICAL, SUSPENDED)
+    assert (code0, code1) == (CatenaryCode.VERTICAL, CatenaryCode.SUSPENDED)
     assert H0 == 0.0
     assert V1 == pytest.approx(V0, rel=1e-9)
     # small-H limit of the span equation: l_p = H [log(V/Vb)/w + L/EA]
@@ -218,7 +216,7 @@ def test_near_vertical_is_continuous_with_vertical(z_c):
 def test_near_vertical_slack_is_a_pile_and_stays_finite():
     for l_p in (0.0, 1e-6):
         H, V, code = catenary_hv(l_p, 999.0, *PARAMS)
-        assert code == SLACK_PILE and H == 0.0
+        assert code == CatenaryCode.SLACK_PILE and H == 0.0
         assert V == pytest.approx(W * tether.hanging_length(999.0, W, EA))
     # just above the hanging length the tether lifts off the pile
     L_hang = L + W * L * L / (2.0 * EA)
@@ -232,11 +230,11 @@ def test_slack_pile_boundary_is_continuous():
     L_s = tether.hanging_length(z_c, W, EA)
     l_edge = L - L_s
     H_pile, V_pile, code_pile = catenary_hv(l_edge, z_c, *PARAMS)
-    assert code_pile == SLACK_PILE
+    assert code_pile == CatenaryCode.SLACK_PILE
     previous_H = math.inf
     for offset in (1e-2, 1e-4, 1e-6):
         H, V, code = catenary_hv(l_edge + offset, z_c, *PARAMS)
-        assert code == TOUCHDOWN
+        assert code == CatenaryCode.TOUCHDOWN
         assert 0.0 < H < previous_H  # H -> 0 as the pile is approached
         assert V == pytest.approx(V_pile, rel=10 * offset)
         previous_H = H
@@ -257,7 +255,7 @@ def test_touchdown_boundary_is_continuous():
     V_b = W * L
     l_b, z_b = naive_suspended(H_b, V_b)
     jumps = []
-    for side, expected_code in ((1.0, SUSPENDED), (-1.0, TOUCHDOWN)):
+    for side, expected_code in ((1.0, CatenaryCode.SUSPENDED), (-1.0, CatenaryCode.TOUCHDOWN)):
         H, V, code = catenary_hv(l_b + side * 1e-7, z_b, *PARAMS)
         assert code == expected_code
         jumps.append((H - H_b, V - V_b))
@@ -271,22 +269,22 @@ def test_touchdown_boundary_is_continuous():
 
 def test_ground_level_vehicle():
     H, V, code = catenary_hv(1001.0, 0.0, *PARAMS)
-    assert code == TOUCHDOWN and V == 0.0
+    assert code == CatenaryCode.TOUCHDOWN and V == 0.0
     assert H == pytest.approx(EA * 1.0 / L, rel=1e-12)
     H_up, V_up, code_up = catenary_hv(1001.0, 1e-6, *PARAMS)
-    assert code_up == TOUCHDOWN
+    assert code_up == CatenaryCode.TOUCHDOWN
     assert H_up == pytest.approx(H, rel=1e-6)
     # shallow lift: z_c ~ V^2 / (2 w) (1/H + 1/EA), so V grows like sqrt(z_c)
     assert V_up == pytest.approx(math.sqrt(2.0 * W * 1e-6 / (1 / H + 1 / EA)),
                                  rel=1e-6)
     H, V, code = catenary_hv(500.0, 0.0, *PARAMS)
-    assert (H, V, code) == (0.0, 0.0, SLACK_PILE)
+    assert (H, V, code) == (0.0, 0.0, CatenaryCode.SLACK_PILE)
     assert solve_catenary(500.0, 0.0, *PARAMS).grounded_length_m == L
 
 
 def test_below_ground_raises_naming_z_c():
     H, V, code = catenary_hv(900.0, -3.2, *PARAMS)
-    assert (H, V, code) == (0.0, 0.0, tether.ERROR_BELOW_GROUND)
+    assert (H, V, code) == (0.0, 0.0, CatenaryCode.ERROR_BELOW_GROUND)
     with pytest.raises(TetherError, match=r"z_c = -3\.2 m .*below the ground"):
         solve_catenary(900.0, -3.2, *PARAMS)
 
@@ -297,7 +295,7 @@ def test_non_finite_input_raises(position, bad):
     args = [900.0, 300.0, L, W, EA]
     args[position] = bad
     H, V, code = catenary_hv(*args)
-    assert code == tether.ERROR_INVALID_INPUT and H == 0.0 and V == 0.0
+    assert code == CatenaryCode.ERROR_INVALID_INPUT and H == 0.0 and V == 0.0
     with pytest.raises(TetherError, match="not finite"):
         solve_catenary(*args)
 
@@ -320,7 +318,7 @@ def test_negative_span_raises():
 
 def test_non_convergence_raises(monkeypatch):
     monkeypatch.setattr(tether, "catenary_hv",
-                        lambda *args: (0.0, 0.0, tether.ERROR_NOT_CONVERGED))
+                        lambda *args: (0.0, 0.0, CatenaryCode.ERROR_NOT_CONVERGED))
     with pytest.raises(TetherError, match="did not converge"):
         solve_catenary(900.0, 300.0, *PARAMS)
 
@@ -411,7 +409,7 @@ def test_solution_fields_are_consistent():
 
 
 def test_regime_names_cover_all_codes_and_are_read_only():
-    for code in (SUSPENDED, TOUCHDOWN, SLACK_PILE, VERTICAL, -1, -2, -3):
+    for code in CatenaryCode:  # the four regimes and the three errors
         assert isinstance(REGIME_NAMES[code], str)
     with pytest.raises(TypeError):
         REGIME_NAMES[0] = "changed"
@@ -425,5 +423,5 @@ def test_core_is_callable_from_njit_code():
         return math.hypot(Fx, Fz), code
 
     tension, code = tension_at(900.0, 300.0)
-    assert code == TOUCHDOWN
+    assert code == CatenaryCode.TOUCHDOWN
     assert tension == pytest.approx(solve_catenary(900.0, 300.0, *PARAMS).tension_n)

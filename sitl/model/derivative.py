@@ -22,7 +22,7 @@ from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_
                       R_BRAKE_POWER, STATUS_INFLOW_NO_CONVERGENCE, STATUS_OK,
                       STATUS_SINGULAR_MASS_MATRIX, STATUS_TETHER_BELOW_GROUND,
                       STATUS_TETHER_INVALID, STATUS_TETHER_NO_CONVERGENCE)
-from .tether import catenary_hv
+from .tether import CatenaryCode, catenary_hv
 
 
 @njit(cache=True)
@@ -34,11 +34,11 @@ def tether_force(q, p, gen_force, out):
     out[OUT_TETHER_V] = v
     out[OUT_TETHER_TENSION] = math.hypot(h, v)
     out[OUT_TETHER_ANGLE] = math.atan2(h, v)
-    out[OUT_TETHER_REGIME] = code
+    out[OUT_TETHER_REGIME] = code.value
     if code < 0:
-        if code == -1:
+        if code == CatenaryCode.ERROR_BELOW_GROUND:
             return STATUS_TETHER_BELOW_GROUND
-        if code == -2:
+        if code == CatenaryCode.ERROR_NOT_CONVERGED:
             return STATUS_TETHER_NO_CONVERGENCE
         return STATUS_TETHER_INVALID
     if l_p > 0.0:

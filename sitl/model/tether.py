@@ -6,44 +6,55 @@ EA [N]) ends at C, which lies a horizontal distance l_p [m] from O at height
 z_c [m].  The unknowns are the tension components at C: H [N] (horizontal,
 >= 0) and V [N] (vertical, positive when the tether pulls C down).
 
-Regimes (codes returned by :func:`catenary_hv`), each continuous with its
-neighbours:
+Regimes (the :class:`CatenaryCode` returned by :func:`catenary_hv`), each
+continuous with its neighbours:
 
-* 0 suspended  -- the whole tether is in the air; the anchor-end vertical
+* SUSPENDED (0)  -- the whole tether is in the air; the anchor-end vertical
   tension Vb = V - w L is >= 0.
-* 1 touchdown  -- a length L_g = L - V/w lies on the ground.
-* 2 slack pile -- H = 0: the tether hangs vertically below C onto a slack
+* TOUCHDOWN (1)  -- a length L_g = L - V/w lies on the ground.
+* SLACK_PILE (2) -- H = 0: the tether hangs vertically below C onto a slack
   heap on the ground (C close to the anchor, plenty of tether).
-* 3 vertical   -- l_p == 0 and the tether is fully lifted and stretched.
+* VERTICAL (3)   -- l_p == 0 and the tether is fully lifted and stretched.
 
-Negative codes are errors: -1 vehicle below the ground, -2 Newton did not
-converge, -3 invalid input.  The njit core never raises; the Python layer
-(:func:`solve_catenary`) turns error codes into :class:`TetherError`.
+Negative codes are errors: ERROR_BELOW_GROUND (-1) vehicle below the ground,
+ERROR_NOT_CONVERGED (-2) Newton did not converge, ERROR_INVALID_INPUT (-3).
+The njit core never raises; the Python layer (:func:`solve_catenary`) turns
+error codes into :class:`TetherError`.
 """
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 from types import MappingProxyType
 
 import numba
 import numpy as np
 
-SUSPENDED = 0
-TOUCHDOWN = 1
-SLACK_PILE = 2
-VERTICAL = 3
-ERROR_BELOW_GROUND = -1
-ERROR_NOT_CONVERGED = -2
-ERROR_INVALID_INPUT = -3
+
+class CatenaryCode(IntEnum):
+    """What :func:`catenary_hv` found: a regime (>= 0) or why it failed (< 0).
+
+    Numba compiles members to int64 constants, but casts them to float only
+    through ``code.value`` (e.g. to store one in a float array).
+    """
+
+    SUSPENDED = 0
+    TOUCHDOWN = 1
+    SLACK_PILE = 2
+    VERTICAL = 3
+    ERROR_BELOW_GROUND = -1
+    ERROR_NOT_CONVERGED = -2
+    ERROR_INVALID_INPUT = -3
+
 
 REGIME_NAMES = MappingProxyType({
-    SUSPENDED: "suspended",
-    TOUCHDOWN: "touchdown",
-    SLACK_PILE: "slack pile",
-    VERTICAL: "vertical",
-    ERROR_BELOW_GROUND: "error: below ground",
-    ERROR_NOT_CONVERGED: "error: not converged",
-    ERROR_INVALID_INPUT: "error: invalid input",
+    CatenaryCode.SUSPENDED: "suspended",
+    CatenaryCode.TOUCHDOWN: "touchdown",
+    CatenaryCode.SLACK_PILE: "slack pile",
+    CatenaryCode.VERTICAL: "vertical",
+    CatenaryCode.ERROR_BELOW_GROUND: "error: below ground",
+    CatenaryCode.ERROR_NOT_CONVERGED: "error: not converged",
+    CatenaryCode.ERROR_INVALID_INPUT: "error: invalid input",
 })
 
 # error_model="numpy": a stray division by zero yields inf/nan (caught by the
@@ -126,7 +137,7 @@ def _touchdown_equations(H, V, l_p, z_c, L, w, EA):
 
 @_njit
 def _regime_equations(regime, H, V, l_p, z_c, L, w, EA):
-    if regime == SUSPENDED:
+    if regime == CatenaryCode.SUSPENDED:
         return _suspended_equations(H, V, l_p, z_c, L, w, EA)
     return _touchdown_equations(H, V, l_p, z_c, L, w, EA)
 
@@ -136,22 +147,22 @@ def _classify(l_p, z_c, L, w, EA):
     """Regime code for a valid geometry, decided in closed form."""
     L_s = hanging_length(z_c, w, EA)
     if L_s <= L and l_p <= L - L_s:
-        return SLACK_PILE
+        return CatenaryCode.SLACK_PILE
     if l_p == 0.0:
-        return VERTICAL
+        return CatenaryCode.VERTICAL
     # On the suspended/touchdown boundary Vb = 0 (V = w L).  There
     # z_c = (sqrt(H^2 + w^2 L^2) - H)/w + w L^2/(2 EA) gives H_b in closed
     # form; suspended iff l_p reaches at least the boundary span l_b(H_b).
     a = z_c - 0.5 * w * L * L / EA
     if a >= L:
-        return SUSPENDED
+        return CatenaryCode.SUSPENDED
     if a <= 0.0:
-        return TOUCHDOWN
+        return CatenaryCode.TOUCHDOWN
     u = 2.0 * a * L / ((L - a) * (L + a))  # = w L / H_b, overflow-free
     l_boundary = L * (math.asinh(u) / u + w * L / (u * EA))
     if l_p >= l_boundary:
-        return SUSPENDED
-    return TOUCHDOWN
+        return CatenaryCode.SUSPENDED
+    return CatenaryCode.TOUCHDOWN
 
 
 # --------------------------------------------------------------------------
@@ -323,7 +334,7 @@ def _tolerances(regime, l_p, z_c, L):
     tol_l = RESIDUAL_TOLERANCE_M * min(1.0, l_p / L)
     tol_z = RESIDUAL_TOLERANCE_M * min(1.0, z_c / L)
     # the touchdown span is a sum of terms of size L
-    span_scale = l_p + L if regime == TOUCHDOWN else l_p
+    span_scale = l_p + L if regime == CatenaryCode.TOUCHDOWN else l_p
     return (max(tol_l, ROUNDING_FACTOR * span_scale),
             max(tol_z, ROUNDING_FACTOR * z_c))
 
@@ -340,7 +351,7 @@ def _step_limit(regime, H, V, dH, dV, weight):
     if H + dH < 0.1 * H:
         step = 0.9 * H / (-dH)
     Vb = V - weight
-    if regime == SUSPENDED and Vb > 0.0 and Vb + step * dV < 0.1 * Vb:
+    if regime == CatenaryCode.SUSPENDED and Vb > 0.0 and Vb + step * dV < 0.1 * Vb:
         step = 0.9 * Vb / (-dV)
     return step
 
@@ -426,17 +437,17 @@ def catenary_hv_iterations(l_p, z_c, length_m, weight_per_length_n_per_m,
     w = weight_per_length_n_per_m
     EA = axial_stiffness_n
     if not _inputs_valid(l_p, z_c, L, w, EA):
-        return 0.0, 0.0, ERROR_INVALID_INPUT, 0
+        return 0.0, 0.0, CatenaryCode.ERROR_INVALID_INPUT, 0
     if z_c < 0.0:
-        return 0.0, 0.0, ERROR_BELOW_GROUND, 0
+        return 0.0, 0.0, CatenaryCode.ERROR_BELOW_GROUND, 0
     regime = _classify(l_p, z_c, L, w, EA)
-    if regime == SLACK_PILE:
-        return 0.0, w * hanging_length(z_c, w, EA), SLACK_PILE, 0
-    if regime == VERTICAL:
-        return 0.0, 0.5 * w * L + EA * (z_c - L) / L, VERTICAL, 0
-    if regime == TOUCHDOWN and z_c == 0.0:
-        return EA * (l_p - L) / L, 0.0, TOUCHDOWN, 0  # taut along the ground
-    if regime == SUSPENDED:
+    if regime == CatenaryCode.SLACK_PILE:
+        return 0.0, w * hanging_length(z_c, w, EA), CatenaryCode.SLACK_PILE, 0
+    if regime == CatenaryCode.VERTICAL:
+        return 0.0, 0.5 * w * L + EA * (z_c - L) / L, CatenaryCode.VERTICAL, 0
+    if regime == CatenaryCode.TOUCHDOWN and z_c == 0.0:
+        return EA * (l_p - L) / L, 0.0, CatenaryCode.TOUCHDOWN, 0  # taut along the ground
+    if regime == CatenaryCode.SUSPENDED:
         H, V = _suspended_seed(l_p, z_c, L, w, EA)
     else:
         H, V = _touchdown_seed(l_p, z_c, L, w, EA)
@@ -444,7 +455,7 @@ def catenary_hv_iterations(l_p, z_c, length_m, weight_per_length_n_per_m,
         H, V = w * L, w * L  # should not happen; Newton can recover from it
     H, V, iterations, converged = _newton(regime, H, V, l_p, z_c, L, w, EA)
     if not converged:
-        return 0.0, 0.0, ERROR_NOT_CONVERGED, iterations
+        return 0.0, 0.0, CatenaryCode.ERROR_NOT_CONVERGED, iterations
     return H, V, regime, iterations
 
 
@@ -480,15 +491,16 @@ def catenary_geometry(H, V, length_m, weight_per_length_n_per_m,
     L = length_m
     w = weight_per_length_n_per_m
     EA = axial_stiffness_n
-    if code == SUSPENDED or code == VERTICAL:
+    if code == CatenaryCode.SUSPENDED or code == CatenaryCode.VERTICAL:
         if H == 0.0:
             return 0.0, L + (V * L - 0.5 * w * L * L) / EA
         r_l, r_z, _, _, _ = _suspended_equations(H, V, 0.0, 0.0, L, w, EA)
         return r_l, r_z
-    if code == TOUCHDOWN and H > 0.0:
+    if code == CatenaryCode.TOUCHDOWN and H > 0.0:
         r_l, r_z, _, _, _ = _touchdown_equations(H, V, 0.0, 0.0, L, w, EA)
         return r_l, r_z
-    if code == SLACK_PILE or code == TOUCHDOWN:  # H == 0: tether hangs from C
+    if code == CatenaryCode.SLACK_PILE or code == CatenaryCode.TOUCHDOWN:
+        # H == 0: the tether hangs from C
         return L - V / w, V / w + V * V / (2.0 * w * EA)
     return math.nan, math.nan
 
@@ -505,13 +517,14 @@ def catenary_jacobian(H, V, length_m, weight_per_length_n_per_m,
     L = length_m
     w = weight_per_length_n_per_m
     EA = axial_stiffness_n
-    if code == SUSPENDED or code == VERTICAL:
+    if code == CatenaryCode.SUSPENDED or code == CatenaryCode.VERTICAL:
         _, _, dl_dH, dl_dV, dz_dV = _suspended_equations(H, V, 0.0, 0.0, L, w, EA)
         return dl_dH, dl_dV, dl_dV, dz_dV
-    if code == TOUCHDOWN and H > 0.0:
+    if code == CatenaryCode.TOUCHDOWN and H > 0.0:
         _, _, dl_dH, dl_dV, dz_dV = _touchdown_equations(H, V, 0.0, 0.0, L, w, EA)
         return dl_dH, dl_dV, dl_dV, dz_dV
-    if code == SLACK_PILE or code == TOUCHDOWN:  # H -> 0+ limit of touchdown
+    if code == CatenaryCode.SLACK_PILE or code == CatenaryCode.TOUCHDOWN:
+        # the H -> 0+ limit of touchdown
         return math.inf, -1.0 / w, -1.0 / w, (1.0 + V / EA) / w
     return math.nan, math.nan, math.nan, math.nan
 
@@ -533,7 +546,7 @@ def force_on_vehicle(x_c, y_c, H, V):
 def _fill_profile(H, V, l_p, L, w, EA, code, s, x_out, z_out):
     """Shape of the tether at unstretched arc lengths s [m] from the anchor."""
     grounded = 0.0
-    if code == TOUCHDOWN or code == SLACK_PILE:
+    if code == CatenaryCode.TOUCHDOWN or code == CatenaryCode.SLACK_PILE:
         grounded = L - V / w
     for i in range(s.size):
         if s[i] <= grounded:
@@ -602,13 +615,13 @@ def _invalid_input_message(l_p_m, z_c_m, length_m, weight_per_length_n_per_m,
 
 def _raise_for_code(code, l_p_m, z_c_m, length_m, weight_per_length_n_per_m,
                     axial_stiffness_n):
-    if code == ERROR_BELOW_GROUND:
+    if code == CatenaryCode.ERROR_BELOW_GROUND:
         raise TetherError(f"tether: vehicle height z_c = {z_c_m:g} m is below "
                           "the ground (must be >= 0)")
-    if code == ERROR_INVALID_INPUT:
+    if code == CatenaryCode.ERROR_INVALID_INPUT:
         raise TetherError(_invalid_input_message(
             l_p_m, z_c_m, length_m, weight_per_length_n_per_m, axial_stiffness_n))
-    if code == ERROR_NOT_CONVERGED:
+    if code == CatenaryCode.ERROR_NOT_CONVERGED:
         raise TetherError(
             f"tether: catenary Newton solve did not converge for l_p = {l_p_m:g} m, "
             f"z_c = {z_c_m:g} m (L = {length_m:g} m, w = {weight_per_length_n_per_m:g} "
@@ -645,7 +658,7 @@ def solve_catenary(l_p_m, z_c_m, length_m, weight_per_length_n_per_m,
     """
     H, V, code, (_, _, L, w, _) = _checked_hv(
         l_p_m, z_c_m, length_m, weight_per_length_n_per_m, axial_stiffness_n)
-    on_ground = code == TOUCHDOWN or code == SLACK_PILE
+    on_ground = code == CatenaryCode.TOUCHDOWN or code == CatenaryCode.SLACK_PILE
     return CatenarySolution(
         horizontal_tension_n=H,
         vertical_tension_n=V,

@@ -28,7 +28,7 @@ import numpy as np
 from . import layout
 from .model import Model
 from .params import VehicleParams
-from .tether import SUSPENDED, TOUCHDOWN, catenary_geometry, solve_catenary
+from .tether import CatenaryCode, catenary_geometry, solve_catenary
 from .packing import wind_vector
 
 SPIN_UP_CHUNK_S = 10.0
@@ -207,7 +207,8 @@ def tether_position(params: VehicleParams, force_n) -> tuple[float, float]:
         raise TrimError(f"wind = {env.wind_speed_m_per_s} m/s: the rotors cannot lift the "
                         f"vehicle (net lift {vertical:.1f} N, weight {total_weight(params):.1f} N)")
     w = teth.linear_density_kg_per_m * env.gravity_m_per_s2
-    code = SUSPENDED if vertical >= w * teth.length_m else TOUCHDOWN
+    suspended = vertical >= w * teth.length_m
+    code = CatenaryCode.SUSPENDED if suspended else CatenaryCode.TOUCHDOWN
     l_p, z_c = catenary_geometry(along, vertical, teth.length_m, w, teth.axial_stiffness_n, code)
     solve_catenary(l_p, z_c, teth.length_m, w, teth.axial_stiffness_n)  # raises if impossible
     return l_p, z_c
