@@ -19,15 +19,13 @@ from .mechanics import mass_and_bias_at
 from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
                       OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
                       P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
-                      R_BRAKE_POWER, STATUS_INFLOW_NO_CONVERGENCE, STATUS_OK,
-                      STATUS_SINGULAR_MASS_MATRIX, STATUS_TETHER_BELOW_GROUND,
-                      STATUS_TETHER_INVALID, STATUS_TETHER_NO_CONVERGENCE)
+                      R_BRAKE_POWER, ModelStatus)
 from .tether import CatenaryCode, catenary_hv
 
 
 @njit(cache=True)
 def tether_force(q, p, gen_force, out):
-    """Adds the catenary's pull on C to gen_force[0:3]; returns a STATUS_* code."""
+    """Adds the catenary's pull on C to gen_force[0:3]; returns a ModelStatus."""
     l_p = math.hypot(q[0], q[1])
     h, v, code = catenary_hv(l_p, q[2], p[P_TETHER_LENGTH], p[P_TETHER_WEIGHT], p[P_TETHER_EA])
     out[OUT_TETHER_H] = h
@@ -37,15 +35,15 @@ def tether_force(q, p, gen_force, out):
     out[OUT_TETHER_REGIME] = code.value
     if code < 0:
         if code == CatenaryCode.ERROR_BELOW_GROUND:
-            return STATUS_TETHER_BELOW_GROUND
+            return ModelStatus.TETHER_BELOW_GROUND
         if code == CatenaryCode.ERROR_NOT_CONVERGED:
-            return STATUS_TETHER_NO_CONVERGENCE
-        return STATUS_TETHER_INVALID
+            return ModelStatus.TETHER_NOT_CONVERGED
+        return ModelStatus.TETHER_INVALID_INPUT
     if l_p > 0.0:
         gen_force[0] -= h * q[0] / l_p
         gen_force[1] -= h * q[1] / l_p
     gen_force[2] -= v
-    return STATUS_OK
+    return ModelStatus.OK
 
 
 @njit(cache=True)
@@ -69,7 +67,7 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
     q_tether[:] = 0.0
     q_brake[:] = 0.0
     out[:] = 0.0
-    status = STATUS_OK
+    status = ModelStatus.OK
     for i in range(hub_pos.shape[0]):
         kp = coordinate_index(i, n_blades)
         q_brake[kp] = spin[i] * u[i]
@@ -79,14 +77,14 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
             passes = rotor_aero(i, q, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
                                 elem_ds, n_blades, q_aero, out, elem_force[i])
             if passes < 0:
-                status = STATUS_INFLOW_NO_CONVERGENCE
+                status = ModelStatus.INFLOW_NOT_CONVERGED
         else:
             out[base] = spin[i] * qd[kp]
     if p[P_TETHER_ON] != 0.0:
         tether_status = tether_force(q, p, q_tether, out)
-        if tether_status != STATUS_OK:
+        if tether_status != ModelStatus.OK:
             status = tether_status
-    out[OUT_STATUS] = status
+    out[OUT_STATUS] = status.value
     return status
 
 
@@ -185,7 +183,7 @@ def arrow_solve(a_mat, rhs, n_rotors, n_blades):
 @njit(cache=True)
 def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
              xdot, out):
-    """Writes x_dot into `xdot` and the per-step outputs into `out`; returns a STATUS_* code."""
+    """Writes x_dot into `xdot` and the per-step outputs into `out`; returns a ModelStatus."""
     n_q = x.shape[0] // 2
     q = x[:n_q]
     qd = x[n_q:]
@@ -210,8 +208,8 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
             a_mat[j, j] = 1.0
             rhs[j] = 0.0
     if not arrow_solve(a_mat, rhs, hub_pos.shape[0], n_blades):
-        status = STATUS_SINGULAR_MASS_MATRIX
-        out[OUT_STATUS] = status
+        status = ModelStatus.MASS_MATRIX_NOT_POSITIVE_DEFINITE
+        out[OUT_STATUS] = status.value
     for j in range(n_q):
         xdot[j] = qd[j] * free[j]
         xdot[n_q + j] = rhs[j]

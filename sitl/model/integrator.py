@@ -14,6 +14,7 @@ from numba import njit
 
 from .derivative import evaluate
 from .kinematics import coordinate_index
+from .packing import ModelStatus
 
 # Divergence codes returned by check_state (0 = healthy).
 (DIV_NONE, DIV_NON_FINITE, DIV_FLAP, DIV_ROTOR_SPEED, DIV_TILT, DIV_GROUND, DIV_MODEL) = range(7)
@@ -45,6 +46,12 @@ def check_state(x, spin, n_blades, limits):
 
 
 @njit(cache=True)
+def _worse(a, b):
+    """The larger of two ModelStatus members (Numba's max does not take IntEnum members)."""
+    return a if a >= b else b
+
+
+@njit(cache=True)
 def rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
              out):
     """One classical RK4 step; returns (new state, worst model status of the four stages)."""
@@ -61,7 +68,7 @@ def rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n
                   n_blades, free, k3, out)
     s4 = evaluate(x + dt * k3, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds,
                   n_blades, free, k4, out)
-    status = max(max(s1, s2), max(s3, s4))
+    status = _worse(_worse(s1, s2), _worse(s3, s4))
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4), status
 
 
@@ -78,8 +85,8 @@ def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
         x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
                                  elem_ds, n_blades, free, out)
         code, index, value = check_state(x_new, spin, n_blades, limits)
-        if code == DIV_NONE and status != 0:
-            code, index, value = DIV_MODEL, -1, float(status)
+        if code == DIV_NONE and status != ModelStatus.OK:
+            code, index, value = DIV_MODEL, -1, float(status.value)
         if code != DIV_NONE:
             evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
                      free, xdot, out)
@@ -88,4 +95,4 @@ def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
         t = t_start + (step + 1) * dt  # no accumulated rounding over long runs
     evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
              xdot, out)
-    return x, t, n_steps, DIV_NONE, -1, 0.0, 0
+    return x, t, n_steps, DIV_NONE, -1, 0.0, ModelStatus.OK

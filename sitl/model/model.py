@@ -21,12 +21,17 @@ from .integrator import (DIV_FLAP, DIV_GROUND, DIV_MODEL, DIV_NON_FINITE, DIV_RO
                          advance)
 from .kinematics import element_positions
 from .mechanics import mass_and_bias, momenta, potential_energy
-from .packing import N_OUT, P_HUB_RADIUS, PackedModel, output_names, pack, wind_vector
+from .packing import (N_OUT, P_HUB_RADIUS, ModelStatus, PackedModel, output_names, pack,
+                      wind_vector)
 from .params import VehicleParams
 
-_STATUS_TEXT = {1: "tether: vehicle below the ground", 2: "tether: catenary did not converge",
-                3: "tether: invalid configuration", 4: "aerodynamics: inflow did not converge",
-                5: "mechanics: mass matrix not positive definite"}
+_STATUS_TEXT = {
+    ModelStatus.TETHER_BELOW_GROUND: "tether: vehicle below the ground",
+    ModelStatus.TETHER_NOT_CONVERGED: "tether: catenary did not converge",
+    ModelStatus.TETHER_INVALID_INPUT: "tether: invalid configuration",
+    ModelStatus.INFLOW_NOT_CONVERGED: "aerodynamics: inflow did not converge",
+    ModelStatus.MASS_MATRIX_NOT_POSITIVE_DEFINITE: "mechanics: mass matrix not positive definite",
+}
 
 
 class DivergenceError(RuntimeError):

@@ -6,6 +6,7 @@ The kernels take plain float64 arrays; the names below are the only place their 
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
@@ -28,13 +29,19 @@ OUT_TETHER_H = OUT_ROTOR + layout.N_ROTORS * N_OUT_PER_ROTOR
 (OUT_TETHER_H, OUT_TETHER_V, OUT_TETHER_TENSION, OUT_TETHER_ANGLE, OUT_TETHER_REGIME,
  OUT_INFLOW_PASSES, OUT_STATUS, N_OUT) = range(OUT_TETHER_H, OUT_TETHER_H + 8)
 
-#: OUT_STATUS codes written by the kernel (0 = fine).
-STATUS_OK = 0
-STATUS_TETHER_BELOW_GROUND = 1
-STATUS_TETHER_NO_CONVERGENCE = 2
-STATUS_TETHER_INVALID = 3
-STATUS_INFLOW_NO_CONVERGENCE = 4
-STATUS_SINGULAR_MASS_MATRIX = 5
+
+class ModelStatus(IntEnum):
+    """What the derivative kernel returns, and writes (as .value) to out[OUT_STATUS].
+
+    An RK4 step reports the largest of its four stages' statuses.
+    """
+
+    OK = 0
+    TETHER_BELOW_GROUND = 1
+    TETHER_NOT_CONVERGED = 2
+    TETHER_INVALID_INPUT = 3
+    INFLOW_NOT_CONVERGED = 4
+    MASS_MATRIX_NOT_POSITIVE_DEFINITE = 5
 
 
 def output_names() -> list[str]:
