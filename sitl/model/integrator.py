@@ -8,6 +8,7 @@ turns that into a DivergenceError naming the simulation time and the offending q
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 from numba import njit
@@ -16,33 +17,48 @@ from .derivative import evaluate
 from .kinematics import coordinate_index
 from .packing import ModelStatus
 
-# Divergence codes returned by check_state (0 = healthy).
-(DIV_NONE, DIV_NON_FINITE, DIV_FLAP, DIV_ROTOR_SPEED, DIV_TILT, DIV_GROUND, DIV_MODEL) = range(7)
+
+class Divergence(IntEnum):
+    """Why `advance` stopped early (NONE: it did not).
+
+    The first limit the new state broke (check_state), or MODEL_STATUS when it broke none but
+    the derivative reported a ModelStatus other than OK on the way there.
+    """
+
+    NONE = 0
+    NON_FINITE = 1
+    FLAP_LIMIT = 2
+    ROTOR_SPEED_LIMIT = 3
+    TILT_LIMIT = 4
+    BELOW_GROUND = 5
+    MODEL_STATUS = 6
+
+
 # Slots of the limits vector.
 L_MAX_FLAP, L_MIN_ROTOR, L_MAX_ROTOR, L_MAX_TILT, N_LIMITS = range(5)
 
 
 @njit(cache=True)
 def check_state(x, spin, n_blades, limits):
-    """(code, index, value) of the first limit x violates, or (DIV_NONE, -1, 0.0)."""
+    """(code, index, value) of the first limit x violates, or (Divergence.NONE, -1, 0.0)."""
     n_q = x.shape[0] // 2
     for j in range(x.shape[0]):
         if not math.isfinite(x[j]):
-            return DIV_NON_FINITE, j, x[j]
+            return Divergence.NON_FINITE, j, x[j]
     for j in (3, 4):
         if abs(x[j]) > limits[L_MAX_TILT]:
-            return DIV_TILT, j, x[j]
+            return Divergence.TILT_LIMIT, j, x[j]
     if x[2] < 0.0:
-        return DIV_GROUND, 2, x[2]
+        return Divergence.BELOW_GROUND, 2, x[2]
     for i in range(spin.shape[0]):
         kp = coordinate_index(i, n_blades)
         omega = spin[i] * x[n_q + kp]
         if omega < limits[L_MIN_ROTOR] or omega > limits[L_MAX_ROTOR]:
-            return DIV_ROTOR_SPEED, kp, omega
+            return Divergence.ROTOR_SPEED_LIMIT, kp, omega
         for n in range(n_blades):
             if abs(x[kp + 1 + n]) > limits[L_MAX_FLAP]:
-                return DIV_FLAP, kp + 1 + n, x[kp + 1 + n]
-    return DIV_NONE, -1, 0.0
+                return Divergence.FLAP_LIMIT, kp + 1 + n, x[kp + 1 + n]
+    return Divergence.NONE, -1, 0.0
 
 
 @njit(cache=True)
@@ -85,9 +101,9 @@ def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
         x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
                                  elem_ds, n_blades, free, out)
         code, index, value = check_state(x_new, spin, n_blades, limits)
-        if code == DIV_NONE and status != ModelStatus.OK:
-            code, index, value = DIV_MODEL, -1, float(status.value)
-        if code != DIV_NONE:
+        if code == Divergence.NONE and status != ModelStatus.OK:
+            code, index, value = Divergence.MODEL_STATUS, -1, float(status.value)
+        if code != Divergence.NONE:
             evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
                      free, xdot, out)
             return x, t, step, code, index, value, status
@@ -95,4 +111,4 @@ def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
         t = t_start + (step + 1) * dt  # no accumulated rounding over long runs
     evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
              xdot, out)
-    return x, t, n_steps, DIV_NONE, -1, 0.0, ModelStatus.OK
+    return x, t, n_steps, Divergence.NONE, -1, 0.0, ModelStatus.OK

@@ -16,8 +16,7 @@ import numpy as np
 
 from . import layout
 from .derivative import evaluate, generalized_forces
-from .integrator import (DIV_FLAP, DIV_GROUND, DIV_MODEL, DIV_NON_FINITE, DIV_ROTOR_SPEED,
-                         DIV_TILT, L_MAX_FLAP, L_MAX_ROTOR, L_MAX_TILT, L_MIN_ROTOR, N_LIMITS,
+from .integrator import (L_MAX_FLAP, L_MAX_ROTOR, L_MAX_TILT, L_MIN_ROTOR, N_LIMITS, Divergence,
                          advance)
 from .kinematics import element_positions
 from .mechanics import mass_and_bias, momenta, potential_energy
@@ -139,13 +138,14 @@ class Model:
         x = _f64(x)
         bad = np.flatnonzero(~np.isfinite(x))
         if bad.size:
-            raise self._divergence(t, DIV_NON_FINITE, bad[0], x[bad[0]], 0, x)
+            j = bad[0]
+            raise self._divergence(t, Divergence.NON_FINITE, j, x[j], ModelStatus.OK, x)
         out = np.zeros(N_OUT)
         xdot = np.empty(2 * self.n_q)
         x_new, t_new, done, code, index, value, status = advance(
             _f64(x), float(t), float(dt), int(n_steps), _f64(u), _f64(wind), *self._args(),
             self.limits, out, xdot)
-        if code:
+        if code != Divergence.NONE:
             raise self._divergence(t + done * dt, code, index, value, status, x_new)
         return StepResult(x_new, t_new, out, xdot)
 
@@ -153,20 +153,20 @@ class Model:
         names = layout.state_names() if self.n_q == layout.N_Q else [f"x[{j}]" for j in
                                                                      range(2 * self.n_q)]
         lim = self.params.limits
-        if code == DIV_MODEL:
+        if code == Divergence.MODEL_STATUS:
             return DivergenceError(t, _STATUS_TEXT.get(status, "model"), value, "model status", x)
-        if code == DIV_NON_FINITE:
+        if code == Divergence.NON_FINITE:
             return DivergenceError(t, names[index], value, "not finite", x)
-        if code == DIV_TILT:
+        if code == Divergence.TILT_LIMIT:
             return DivergenceError(t, names[index] + " [deg]", math.degrees(value),
                                    f"|angle| <= {lim.max_tilt_deg} deg", x)
-        if code == DIV_GROUND:
+        if code == Divergence.BELOW_GROUND:
             return DivergenceError(t, "z_c [m]", value, "vehicle on the ground: z_c >= 0", x)
-        if code == DIV_ROTOR_SPEED:
+        if code == Divergence.ROTOR_SPEED_LIMIT:
             return DivergenceError(t, f"rotor speed sigma*{names[self.n_q + index]} [rad/s]",
                                    value, f"range [{lim.min_rotor_speed_rad_per_s}, "
                                    f"{lim.max_rotor_speed_rad_per_s}] rad/s", x)
-        if code == DIV_FLAP:
+        if code == Divergence.FLAP_LIMIT:
             return DivergenceError(t, names[index] + " [deg]", math.degrees(value),
                                    f"|flap| <= {lim.max_flap_deg} deg", x)
         return DivergenceError(t, "state", value, f"code {code}", x)
