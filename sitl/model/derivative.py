@@ -20,12 +20,27 @@ from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_
                       OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
                       P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
                       R_BRAKE_POWER, ModelStatus)
-from .tether import CatenaryCode, catenary_hv
+from .tether import CatenaryCode, catenary_hv, force_on_vehicle
+
+
+@njit(cache=True)
+def _tether_status(code):
+    """The ModelStatus for a CatenaryCode: OK for any regime, the matching error otherwise."""
+    if code == CatenaryCode.ERROR_BELOW_GROUND:
+        return ModelStatus.TETHER_BELOW_GROUND
+    if code == CatenaryCode.ERROR_NOT_CONVERGED:
+        return ModelStatus.TETHER_NOT_CONVERGED
+    if code < 0:
+        return ModelStatus.TETHER_INVALID_INPUT
+    return ModelStatus.OK
 
 
 @njit(cache=True)
 def tether_force(q, p, gen_force, out):
-    """Adds the catenary's pull on C to gen_force[0:3]; returns a ModelStatus."""
+    """Adds the catenary's pull on C to gen_force[0:3]; returns a ModelStatus.
+
+    The force is the tether module's own (force_on_vehicle), the one checked against MoorPy.
+    """
     l_p = math.hypot(q[0], q[1])
     h, v, code = catenary_hv(l_p, q[2], p[P_TETHER_LENGTH], p[P_TETHER_WEIGHT], p[P_TETHER_EA])
     out[OUT_TETHER_H] = h
@@ -33,17 +48,13 @@ def tether_force(q, p, gen_force, out):
     out[OUT_TETHER_TENSION] = math.hypot(h, v)
     out[OUT_TETHER_ANGLE] = math.atan2(h, v)
     out[OUT_TETHER_REGIME] = code.value
-    if code < 0:
-        if code == CatenaryCode.ERROR_BELOW_GROUND:
-            return ModelStatus.TETHER_BELOW_GROUND
-        if code == CatenaryCode.ERROR_NOT_CONVERGED:
-            return ModelStatus.TETHER_NOT_CONVERGED
-        return ModelStatus.TETHER_INVALID_INPUT
-    if l_p > 0.0:
-        gen_force[0] -= h * q[0] / l_p
-        gen_force[1] -= h * q[1] / l_p
-    gen_force[2] -= v
-    return ModelStatus.OK
+    status = _tether_status(code)
+    if status == ModelStatus.OK:
+        f_x, f_y, f_z = force_on_vehicle(q[0], q[1], h, v)
+        gen_force[0] += f_x
+        gen_force[1] += f_y
+        gen_force[2] += f_z
+    return status
 
 
 @njit(cache=True)
