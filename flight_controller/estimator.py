@@ -77,10 +77,6 @@ def _euler_rate_matrix(roll, pitch) -> np.ndarray:
     return np.array([[1.0, sr * tp, cr * tp], [0.0, cr, -sr], [0.0, sr / cp, cr / cp]])
 
 
-def euler_rates(roll, pitch, omega) -> np.ndarray:
-    return _euler_rate_matrix(roll, pitch) @ np.asarray(omega, dtype=float)
-
-
 def _euler_rate_jacobian(roll, pitch, omega) -> np.ndarray:
     """d(T omega)/d(roll, pitch), (3, 2)."""
     _, q, r = omega

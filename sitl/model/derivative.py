@@ -16,7 +16,7 @@ from numba import njit
 from .aerodynamics import rotor_aero
 from .kinematics import all_blade_axes, coordinate_index, frame_angular
 from .mechanics import mass_and_bias_at
-from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
+from .packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
                       OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
                       P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
                       R_BRAKE_POWER, ModelStatus)
@@ -225,8 +225,3 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
         xdot[j] = qd[j] * free[j]
         xdot[n_q + j] = rhs[j]
     return status
-
-
-def new_outputs():
-    """A zeroed output buffer of the right size."""
-    return np.zeros(N_OUT)

@@ -59,11 +59,6 @@ def state_names() -> list[str]:
     return q + [name + "_dot" for name in q]
 
 
-def q_of(x: np.ndarray) -> np.ndarray:
-    """The coordinates q (a view) of a state x."""
-    return x[..., :N_Q]
-
-
 def q_dot_of(x: np.ndarray) -> np.ndarray:
     """The velocities q_dot (a view) of a state x."""
     return x[..., N_Q:]

@@ -38,10 +38,6 @@ class DrydenDiscrete:
     sigma_u: float
     stationary_chol: np.ndarray  # (2, 2) Cholesky factor of the stationary state covariance
 
-    @property
-    def n_states(self) -> int:
-        return 5  # u, (v1, v2), (w1, w2)
-
 
 def dryden(sigma_m_s: float, length_m: float, speed_m_s: float, dt_s: float) -> DrydenDiscrete:
     if sigma_m_s < 0 or length_m <= 0 or dt_s <= 0:
