@@ -201,7 +201,7 @@ def seed_inflow(omega, v_par, v_perp, n_blades, p):
 
 
 @njit(cache=True)
-def _shift_loads(dv, cos_theta, n_blades, n_el, sums, elem_f):
+def _shift_loads(dv, cos_theta, n_blades, sums, elem_f):
     """Carries the last pass's loads to v + dv by their second-order Taylor series."""
     for n in range(n_blades):
         dwz = -dv * cos_theta[n]
@@ -228,7 +228,6 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
     negative pass count if it did not converge.
     """
     rho_area = p[P_RHO] * math.pi * p[P_TIP_RADIUS] ** 2
-    n_el = elem_s.shape[0]
     lo, hi = -math.inf, math.inf
     v = v_seed
     for it in range(1, INFLOW_MAX_PASSES + 1):
@@ -246,7 +245,7 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
         v_new = _momentum_root(t, dt, d2t, v, v_par, v_perp, rho_area)
         if lo <= v_new <= hi:
             if abs(v_new - v) <= taylor_step:
-                _shift_loads(v_new - v, cos_theta, n_blades, n_el, sums, elem_f)
+                _shift_loads(v_new - v, cos_theta, n_blades, sums, elem_f)
                 return v_new, it
         elif math.isfinite(lo) and math.isfinite(hi):
             v_new = 0.5 * (lo + hi)
@@ -257,7 +256,7 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
 
 
 @njit(cache=True)
-def rotor_aero(i, q, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_ds, n_blades,
+def rotor_aero(i, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_ds, n_blades,
                gen_force, out, elem_force):
     """Adds rotor i's aerodynamic generalized forces to gen_force; fills its outputs.
 

@@ -61,7 +61,7 @@ def tether_force(q, p, gen_force, out):
 def generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                        q_aero, q_tether, q_brake, out, elem_force):
     """Fills the three parts of Q separately (each zeroed first) and the outputs; returns status."""
-    c_f, g_mat, w_f, al_f = frame_angular(x[:n_q], x[n_q:])
+    c_f, g_mat, w_f, _ = frame_angular(x[:n_q], x[n_q:])
     axes = all_blade_axes(c_f, x[:n_q], hub_pos.shape[0], n_blades)
     return generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                                  c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out,
@@ -85,7 +85,7 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
         base = OUT_ROTOR + i * N_OUT_PER_ROTOR
         out[base + R_BRAKE_POWER] = -spin[i] * u[i] * qd[kp]
         if p[P_AERO_ON] != 0.0:
-            passes = rotor_aero(i, q, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
+            passes = rotor_aero(i, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
                                 elem_ds, n_blades, q_aero, out, elem_force[i])
             if passes < 0:
                 status = ModelStatus.INFLOW_NOT_CONVERGED
@@ -206,8 +206,8 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
     elem_force = np.empty((hub_pos.shape[0], n_blades, 0, 3))  # element detail not wanted
     c_f, g_mat, w_f, al_f = frame_angular(q, qd)
     axes = all_blade_axes(c_f, q, hub_pos.shape[0], n_blades)
-    mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, g_mat, w_f, al_f, axes,
-                     a_mat, b_vec)
+    mass_and_bias_at(qd, p, hub_pos, frame_inertia, n_blades, c_f, g_mat, w_f, al_f, axes, a_mat,
+                     b_vec)
     status = generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                                    c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out,
                                    elem_force)

@@ -70,13 +70,13 @@ def mass_and_bias(q, qd, p, hub_pos, frame_inertia, n_blades, a_mat, b_vec):
     """Fills A (n_q x n_q) and B (n_q) in place."""
     c_f, gax, w_f, al_f = frame_angular(q, qd)
     axes = all_blade_axes(c_f, q, hub_pos.shape[0], n_blades)
-    mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, al_f, axes,
-                     a_mat, b_vec)
+    mass_and_bias_at(qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, al_f, axes, a_mat,
+                     b_vec)
 
 
 @njit(cache=True)
-def mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, al_f, axes,
-                     a_mat, b_vec):
+def mass_and_bias_at(qd, p, hub_pos, frame_inertia, n_blades, c_f, gax, w_f, al_f, axes, a_mat,
+                     b_vec):
     """mass_and_bias with the frame kinematics and blade axes already computed."""
     a_mat[:, :] = 0.0
     g = p[P_G]
