@@ -64,7 +64,7 @@ def check_state(x, spin, n_blades, limits):
 @njit(cache=True)
 def _worse(a, b):
     """The larger of two ModelStatus members (Numba's max does not take IntEnum members)."""
-    return a if a >= b else b
+    return a if a >= b else b  # noqa: FURB136 (see the docstring)
 
 
 @njit(cache=True)
