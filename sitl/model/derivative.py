@@ -16,43 +16,52 @@ from numba import njit
 from .aerodynamics import rotor_aero
 from .kinematics import all_blade_axes, coordinate_index, frame_angular
 from .mechanics import mass_and_bias_at
-from .packing import (N_OUT, N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
+from .packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
                       OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
                       P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
-                      R_BRAKE_POWER, STATUS_INFLOW_NO_CONVERGENCE, STATUS_OK,
-                      STATUS_SINGULAR_MASS_MATRIX, STATUS_TETHER_BELOW_GROUND,
-                      STATUS_TETHER_INVALID, STATUS_TETHER_NO_CONVERGENCE)
-from .tether import catenary_hv
+                      R_BRAKE_POWER, ModelStatus)
+from .tether import CatenaryCode, catenary_hv, force_on_vehicle
+
+
+@njit(cache=True)
+def _tether_status(code):
+    """The ModelStatus for a CatenaryCode: OK for any regime, the matching error otherwise."""
+    if code == CatenaryCode.ERROR_BELOW_GROUND:
+        return ModelStatus.TETHER_BELOW_GROUND
+    if code == CatenaryCode.ERROR_NOT_CONVERGED:
+        return ModelStatus.TETHER_NOT_CONVERGED
+    if code < 0:
+        return ModelStatus.TETHER_INVALID_INPUT
+    return ModelStatus.OK
 
 
 @njit(cache=True)
 def tether_force(q, p, gen_force, out):
-    """Adds the catenary's pull on C to gen_force[0:3]; returns a STATUS_* code."""
+    """Adds the catenary's pull on C to gen_force[0:3]; returns a ModelStatus.
+
+    The force is the tether module's own (force_on_vehicle), the one checked against MoorPy.
+    """
     l_p = math.hypot(q[0], q[1])
     h, v, code = catenary_hv(l_p, q[2], p[P_TETHER_LENGTH], p[P_TETHER_WEIGHT], p[P_TETHER_EA])
     out[OUT_TETHER_H] = h
     out[OUT_TETHER_V] = v
     out[OUT_TETHER_TENSION] = math.hypot(h, v)
     out[OUT_TETHER_ANGLE] = math.atan2(h, v)
-    out[OUT_TETHER_REGIME] = code
-    if code < 0:
-        if code == -1:
-            return STATUS_TETHER_BELOW_GROUND
-        if code == -2:
-            return STATUS_TETHER_NO_CONVERGENCE
-        return STATUS_TETHER_INVALID
-    if l_p > 0.0:
-        gen_force[0] -= h * q[0] / l_p
-        gen_force[1] -= h * q[1] / l_p
-    gen_force[2] -= v
-    return STATUS_OK
+    out[OUT_TETHER_REGIME] = code.value
+    status = _tether_status(code)
+    if status == ModelStatus.OK:
+        f_x, f_y, f_z = force_on_vehicle(q[0], q[1], h, v)
+        gen_force[0] += f_x
+        gen_force[1] += f_y
+        gen_force[2] += f_z
+    return status
 
 
 @njit(cache=True)
 def generalized_forces(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                        q_aero, q_tether, q_brake, out, elem_force):
     """Fills the three parts of Q separately (each zeroed first) and the outputs; returns status."""
-    c_f, g_mat, w_f, al_f = frame_angular(x[:n_q], x[n_q:])
+    c_f, g_mat, w_f, _ = frame_angular(x[:n_q], x[n_q:])
     axes = all_blade_axes(c_f, x[:n_q], hub_pos.shape[0], n_blades)
     return generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                                  c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out,
@@ -69,24 +78,24 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
     q_tether[:] = 0.0
     q_brake[:] = 0.0
     out[:] = 0.0
-    status = STATUS_OK
+    status = ModelStatus.OK
     for i in range(hub_pos.shape[0]):
         kp = coordinate_index(i, n_blades)
         q_brake[kp] = spin[i] * u[i]
         base = OUT_ROTOR + i * N_OUT_PER_ROTOR
         out[base + R_BRAKE_POWER] = -spin[i] * u[i] * qd[kp]
         if p[P_AERO_ON] != 0.0:
-            passes = rotor_aero(i, q, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
+            passes = rotor_aero(i, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
                                 elem_ds, n_blades, q_aero, out, elem_force[i])
             if passes < 0:
-                status = STATUS_INFLOW_NO_CONVERGENCE
+                status = ModelStatus.INFLOW_NOT_CONVERGED
         else:
             out[base] = spin[i] * qd[kp]
     if p[P_TETHER_ON] != 0.0:
         tether_status = tether_force(q, p, q_tether, out)
-        if tether_status != STATUS_OK:
+        if tether_status != ModelStatus.OK:
             status = tether_status
-    out[OUT_STATUS] = status
+    out[OUT_STATUS] = status.value
     return status
 
 
@@ -185,7 +194,7 @@ def arrow_solve(a_mat, rhs, n_rotors, n_blades):
 @njit(cache=True)
 def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
              xdot, out):
-    """Writes x_dot into `xdot` and the per-step outputs into `out`; returns a STATUS_* code."""
+    """Writes x_dot into `xdot` and the per-step outputs into `out`; returns a ModelStatus."""
     n_q = x.shape[0] // 2
     q = x[:n_q]
     qd = x[n_q:]
@@ -197,8 +206,8 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
     elem_force = np.empty((hub_pos.shape[0], n_blades, 0, 3))  # element detail not wanted
     c_f, g_mat, w_f, al_f = frame_angular(q, qd)
     axes = all_blade_axes(c_f, q, hub_pos.shape[0], n_blades)
-    mass_and_bias_at(q, qd, p, hub_pos, frame_inertia, n_blades, c_f, g_mat, w_f, al_f, axes,
-                     a_mat, b_vec)
+    mass_and_bias_at(qd, p, hub_pos, frame_inertia, n_blades, c_f, g_mat, w_f, al_f, axes, a_mat,
+                     b_vec)
     status = generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blades, n_q,
                                    c_f, g_mat, w_f, axes, q_aero, q_tether, q_brake, out,
                                    elem_force)
@@ -210,14 +219,9 @@ def evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_bla
             a_mat[j, j] = 1.0
             rhs[j] = 0.0
     if not arrow_solve(a_mat, rhs, hub_pos.shape[0], n_blades):
-        status = STATUS_SINGULAR_MASS_MATRIX
-        out[OUT_STATUS] = status
+        status = ModelStatus.MASS_MATRIX_NOT_POSITIVE_DEFINITE
+        out[OUT_STATUS] = status.value
     for j in range(n_q):
         xdot[j] = qd[j] * free[j]
         xdot[n_q + j] = rhs[j]
     return status
-
-
-def new_outputs():
-    """A zeroed output buffer of the right size."""
-    return np.zeros(N_OUT)
