@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 
-from gcs_tools.faults.hostile import KINDS, HostileStream
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink_text
+from tests.faults.hostile import KINDS, HostileStream
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
 PER_PORT = 2500

@@ -21,7 +21,7 @@ FC_ARGS = ("--initial-brakes=-0.41,-0.21", "--idle-exit", "4")
 
 
 def start_proxy(listen: int, sitl_port: int, *args: str):
-    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.faults.lossy_proxy", "--listen",
+    proc = subprocess.Popen([sys.executable, "-m", "tests.faults.lossy_proxy", "--listen",
                              str(listen), "--sitl-port", str(sitl_port), *args], cwd=ROOT,
                             stderr=subprocess.PIPE, text=True)
     assert proc.stderr.readline().startswith("lossy_proxy: ready")

@@ -1,7 +1,7 @@
 """A lossy UDP proxy for the HIL link: the flight controller talks to the proxy as if it were
 the SITL, and every datagram crosses with configurable loss, delay, duplication and reordering.
 
-    python -m gcs_tools.faults.lossy_proxy --listen 5000 --sitl-port 4560 --loss 0.1
+    python -m tests.faults.lossy_proxy --listen 5000 --sitl-port 4560 --loss 0.1
 
 A blackout (--blackout START:LENGTH) drops everything for a while, as a cut cable would.
 Both directions get the same fault settings; each direction has its own generator drawn from
@@ -131,7 +131,7 @@ class LossyProxy:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m gcs_tools.faults.lossy_proxy",
+    p = argparse.ArgumentParser(prog="python -m tests.faults.lossy_proxy",
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--listen", type=int, required=True, help="port the flight controller uses")
     p.add_argument("--sitl-port", type=int, required=True, help="the SITL's HIL port")
