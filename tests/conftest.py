@@ -23,6 +23,15 @@ def free_model(params):
     return Model(params, aero=False, tether=False)
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _no_process_outlives_its_module():
+    """Whatever a module's tests started through tests/sitl_harness.py ends with the module."""
+    yield
+    from tests.sitl_harness import stop_all
+
+    stop_all()
+
+
 @pytest.fixture()
 def rng():
     return np.random.default_rng(20261214)

@@ -4,23 +4,13 @@ the pitch reference."""
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
 
 from mavlink_io import conventions
-from mavlink_io.endpoint import MavlinkEndpoint
 from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
-
-
-def _wait_for(link, kind, seconds, predicate=lambda m: True):
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        for msg, address, _ in link.receive(0.05):
-            if msg.get_type() == kind and predicate(msg):
-                return msg, address
-    raise AssertionError(f"no {kind} within {seconds} s")
+from tests.station import Station
 
 
 @pytest.fixture(scope="module")
@@ -28,45 +18,41 @@ def chain(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("chain")
     hil, truth = free_ports(2)
     instance = free_instance()
-    gcs = MavlinkEndpoint(bind_port=14540 + 10 * instance, system_id=255, component_id=190)
+    gcs = Station(bind_port=14540 + 10 * instance)
     fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(tmp / "fc.json"))
     sitl = start_sitl(hil, truth, "--speed", "4", "--duration", "60", "--stats",
                       str(tmp / "sitl.json"))
-    heartbeat, fc_address = _wait_for(gcs, "HEARTBEAT", 30)
+    heartbeat = gcs.wait_message("HEARTBEAT", timeout=30)
     q = conventions.quaternion_from_euler(0.0, math.radians(5.0), 0.0)
-    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [float(c) for c in q], 0, 0, 0, 0),
-             fc_address)
-    target, _ = _wait_for(gcs, "ATTITUDE_TARGET", 10,
-                          lambda m: abs(conventions.euler_from_quaternion(m.q)[1]
-                                        - math.radians(5.0)) < 1e-6)
-    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [0.0, 0.0, 0.0, 0.0], 0, 0, 0, 0),
-             fc_address)
-    refusal, _ = _wait_for(gcs, "STATUSTEXT", 10, lambda m: "refused" in m.text)
-    gcs.send(gcs.mav.command_long_encode(1, 1, 31000, 0, 0, 0, 0, 0, 0, 0, 0), fc_address)
-    ack, _ = _wait_for(gcs, "COMMAND_ACK", 10)
-    attitude, _ = _wait_for(gcs, "ATTITUDE", 10)
-    gcs.send(gcs.mav.param_request_list_encode(1, 1), fc_address)
-    listed, _ = _wait_for(gcs, "PARAM_VALUE", 10)
-    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", 90.0, 9), fc_address)
-    accepted, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KP_BETA"
-                            and m.param_value == 90.0)
-    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", -5.0, 9), fc_address)
-    refused, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KP_BETA")
-    gcs.send(gcs.mav.param_request_read_encode(1, 1, b"", 3), fc_address)  # QGC's re-reads
-    by_index, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_index == 3)
-    gcs.send(gcs.mav.param_request_read_encode(1, 1, b"KI_CHI", -1), fc_address)
-    by_name, _ = _wait_for(gcs, "PARAM_VALUE", 10, lambda m: m.param_id == "KI_CHI")
-    gcs.send(gcs.mav.mission_request_list_encode(1, 1, 0), fc_address)
-    missions, _ = _wait_for(gcs, "MISSION_COUNT", 10)
-    gcs.send(gcs.mav.ping_encode(123, 7, 0, 0), fc_address)
-    ping, _ = _wait_for(gcs, "PING", 10)
-    gcs.send(gcs.mav.command_long_encode(1, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0), fc_address)
-    version, _ = _wait_for(gcs, "AUTOPILOT_VERSION", 10)
-    gcs.send(gcs.mav.file_transfer_protocol_encode(0, 1, 1, [1, 0, 0, 3] + [0] * 247),
-             fc_address)
-    ftp, _ = _wait_for(gcs, "FILE_TRANSFER_PROTOCOL", 10)
-    position, _ = _wait_for(gcs, "GLOBAL_POSITION_INT", 10)
+    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [float(c) for c in q], 0, 0, 0, 0))
+    target = gcs.wait_message("ATTITUDE_TARGET", lambda m: abs(
+        conventions.euler_from_quaternion(m.q)[1] - math.radians(5.0)) < 1e-6, 10)
+    gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [0.0, 0.0, 0.0, 0.0], 0, 0, 0, 0))
+    refusal = gcs.wait_message("STATUSTEXT", lambda m: "refused" in m.text, 10)
+    gcs.send(gcs.mav.command_long_encode(1, 1, 31000, 0, 0, 0, 0, 0, 0, 0, 0))
+    ack = gcs.wait_message("COMMAND_ACK", timeout=10)
+    attitude = gcs.wait_message("ATTITUDE", timeout=10)
+    gcs.send(gcs.mav.param_request_list_encode(1, 1))
+    listed = gcs.wait_message("PARAM_VALUE", timeout=10)
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", 90.0, 9))
+    accepted = gcs.wait_message("PARAM_VALUE", lambda m: m.param_id == "KP_BETA"
+                                and m.param_value == 90.0, 10)
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", -5.0, 9))
+    refused = gcs.wait_message("PARAM_VALUE", lambda m: m.param_id == "KP_BETA", 10)
+    gcs.send(gcs.mav.param_request_read_encode(1, 1, b"", 3))  # QGC's re-reads
+    by_index = gcs.wait_message("PARAM_VALUE", lambda m: m.param_index == 3, 10)
+    gcs.send(gcs.mav.param_request_read_encode(1, 1, b"KI_CHI", -1))
+    by_name = gcs.wait_message("PARAM_VALUE", lambda m: m.param_id == "KI_CHI", 10)
+    gcs.send(gcs.mav.mission_request_list_encode(1, 1, 0))
+    missions = gcs.wait_message("MISSION_COUNT", timeout=10)
+    gcs.send(gcs.mav.ping_encode(123, 7, 0, 0))
+    ping = gcs.wait_message("PING", timeout=10)
+    gcs.send(gcs.mav.command_long_encode(1, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0))
+    version = gcs.wait_message("AUTOPILOT_VERSION", timeout=10)
+    gcs.send(gcs.mav.file_transfer_protocol_encode(0, 1, 1, [1, 0, 0, 3] + [0] * 247))
+    ftp = gcs.wait_message("FILE_TRANSFER_PROTOCOL", timeout=10)
+    position = gcs.wait_message("GLOBAL_POSITION_INT", timeout=10)
     code_sitl, err_sitl = finish(sitl, timeout=300)
     code_fc, err_fc = finish(fc, timeout=60)
     gcs.close()

@@ -7,7 +7,6 @@ import json
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -15,8 +14,8 @@ import numpy as np
 import pytest
 
 from gcs_tools.flight_log import log_info, read_records, recover
+from tests.sitl_harness import ROOT, autogyro, start_autogyro
 
-ROOT = Path(__file__).resolve().parents[1]
 JS = ROOT / "tests" / "mcap_js"
 REQUIRED_TOPICS = ("/truth", "/estimate", "/controller", "/events", "/scene/transforms",
                    "/scene/vehicle", "/mavlink/raw/gcs/rx", "/mavlink/raw/gcs/tx",
@@ -25,9 +24,8 @@ REQUIRED_TOPICS = ("/truth", "/estimate", "/controller", "/events", "/scene/tran
                    "/mavlink/gcs/tx/SET_ATTITUDE_TARGET", "/mavlink/gcs/rx/ATTITUDE_TARGET")
 
 
-def _runner(*args: str, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "run", *args], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+def _runner(*args: str) -> subprocess.Popen:
+    return start_autogyro("run", *args)
 
 
 @pytest.fixture(scope="module")
@@ -106,9 +104,8 @@ def test_independent_reader_sees_every_channel_and_count(chain_run):
 
 
 def test_plot_redraws_the_figures_from_the_log(chain_run, tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "plot",
-                           str(chain_run[3] / "smoke.mcap"), "--out", str(tmp_path)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = autogyro("plot", str(chain_run[3] / "smoke.mcap"), "--out", str(tmp_path),
+                    timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "attitude_control.png").stat().st_size > 1000
     assert (tmp_path / "rotor_states.png").stat().st_size > 1000
@@ -116,13 +113,9 @@ def test_plot_redraws_the_figures_from_the_log(chain_run, tmp_path):
 
 
 def test_log_info_command_and_a_missing_file(chain_run, tmp_path):
-    ok = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "log", "info",
-                         str(chain_run[3] / "smoke.mcap")], cwd=ROOT, capture_output=True,
-                        text=True, timeout=60)
+    ok = autogyro("log", "info", str(chain_run[3] / "smoke.mcap"), timeout=60)
     assert ok.returncode == 0 and "/scene/vehicle" in ok.stdout
-    missing = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "log", "info",
-                              str(tmp_path / "nope.mcap")], cwd=ROOT, capture_output=True,
-                             text=True, timeout=60)
+    missing = autogyro("log", "info", str(tmp_path / "nope.mcap"), timeout=60)
     assert missing.returncode == 2 and "no such file" in missing.stderr
     assert "Traceback" not in missing.stderr
 

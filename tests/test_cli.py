@@ -1,17 +1,12 @@
 """The `autogyro` command as a user types it: real subprocesses, real files."""
 
 import re
-import subprocess
-import sys
-from pathlib import Path
 
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.sitl_harness import ROOT, autogyro
 
 
 def _autogyro(*args, check=True):
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=600)
+    proc = autogyro(*args)
     if check and proc.returncode != 0:
         raise AssertionError(proc.stderr)
     return proc

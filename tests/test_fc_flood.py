@@ -4,8 +4,8 @@
 import json
 import time
 
-from mavlink_io.endpoint import MavlinkEndpoint
 from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+from tests.station import Station
 
 FLOOD_S = 6.0
 SETTLE_S = 15.0  # the estimator settles in about 10 s
@@ -18,21 +18,15 @@ def test_control_period_p99_under_a_flood(tmp_path):
     fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(stats))
     sitl = start_sitl(hil, truth, "--speed", "1", "--duration", str(SETTLE_S + FLOOD_S + 2))
-    gcs = MavlinkEndpoint(bind_port=14550 + 10 * instance, system_id=255, component_id=190)
-    address, end = None, time.monotonic() + SETTLE_S + 10
-    while time.monotonic() < end:  # flood once the control loop runs (the EKF has settled)
-        for m, a, _ in gcs.receive(0.1):
-            address = a
-            if m.get_type() == "STATUSTEXT" and "control on" in m.text:
-                end = 0.0
-    assert end == 0.0, "the flight controller never started controlling"
+    gcs = Station(bind_port=14550 + 10 * instance)
+    gcs.wait_text("control on", SETTLE_S + 10)  # flood once the control loop runs (EKF settled)
     request = gcs.mav.param_request_read_encode(1, 1, b"KP_BETA", -1).pack(gcs.mav)
     sent, replies, start = 0, 0, time.monotonic()
     while time.monotonic() - start < FLOOD_S:
         for _ in range(30):
-            gcs.send_bytes(request, address)
+            gcs.send_bytes(request)
             sent += 1
-        replies += sum(m.get_type() == "PARAM_VALUE" for m, _, _ in gcs.receive(0.0))
+        replies += sum(m.get_type() == "PARAM_VALUE" for m in gcs.receive())
         time.sleep(0.005)
     finish(sitl, timeout=60)
     finish(fc, timeout=30)

@@ -1,6 +1,7 @@
 """The flight controller's face as QGroundControl meets it: its connect sequence, the vehicle
-telemetry (NAMED_VALUE_FLOAT rotor speeds and more, GPS_RAW_INT, EXTENDED_SYS_STATE), what happens when
-the station goes silent, and parameters persisted across a restart. Real processes, real UDP."""
+telemetry (NAMED_VALUE_FLOAT rotor speeds and more, GPS_RAW_INT, EXTENDED_SYS_STATE), what
+happens when the station goes silent, and parameters persisted across a restart. Real
+processes, real UDP."""
 
 from __future__ import annotations
 
@@ -10,41 +11,11 @@ import time
 import pytest
 
 from mavlink_io import conventions
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io.endpoint import mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
+from tests.station import Station
 
 N_PARAMS = 16
-
-
-class Station:
-    """A ground station on a port the flight controller was told about (--gcs-port)."""
-
-    def __init__(self):
-        self.link = MavlinkEndpoint(system_id=255, component_id=190)
-        self.fc = None
-        self.backlog: list = []  # received, not yet matched (one datagram may hold several)
-
-    def expect(self, kind, seconds=10.0, predicate=lambda m: True):
-        end = time.monotonic() + seconds
-        while True:
-            for i, msg in enumerate(self.backlog):
-                if msg.get_type() == kind and predicate(msg):
-                    del self.backlog[: i + 1]
-                    return msg
-            self.backlog.clear()
-            if time.monotonic() >= end:
-                raise AssertionError(f"no {kind} within {seconds} s")
-            for msg, address, _ in self.link.receive(0.05):
-                if msg.get_srcComponent() == 1 and msg.get_srcSystem() == 1:
-                    self.fc = address
-                self.backlog.append(msg)
-
-    def send(self, msg):
-        self.link.send(msg, self.fc)
-
-    def heartbeat(self):
-        self.send(self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS,
-                                                 mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
 
 
 @pytest.fixture(scope="module")
@@ -53,14 +24,14 @@ def flight(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("station")
     hil, truth = free_ports(2)
     station = Station()
-    fc = start_fc(hil, "--gcs-port", str(station.link.port), "--initial-brakes=-0.41,-0.21",
+    fc = start_fc(hil, "--gcs-port", str(station.port), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--gcs-timeout", "1.5", "--param-file",
                   str(tmp / "params.json"))
     sitl = start_sitl(hil, truth, "--speed", "2", "--duration", "40")
     yield station, tmp
     finish(sitl, timeout=120)
     finish(fc, timeout=60)
-    station.link.close()
+    station.close()
 
 
 def test_qgroundcontrol_connect_sequence(flight):
@@ -68,35 +39,35 @@ def test_qgroundcontrol_connect_sequence(flight):
     download every parameter (re-reading any it missed by index), then the mission, fence and
     rally lists; each step must be answered."""
     station, _ = flight
-    hb = station.expect("HEARTBEAT", 30, lambda m: m.get_srcComponent() == 1)
+    hb = station.wait_message("HEARTBEAT", lambda m: m.get_srcComponent() == 1, 30)
     assert hb.type == mavlink.MAV_TYPE_KITE
     station.heartbeat()
-    station.send(station.link.mav.command_long_encode(
+    station.send(station.mav.command_long_encode(
         1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
         0, 0, 0, 0, 0, 0))
-    ack = station.expect("COMMAND_ACK", predicate=lambda m: m.command == 512)
+    ack = station.wait_message("COMMAND_ACK", lambda m: m.command == 512)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED
-    version = station.expect("AUTOPILOT_VERSION")
+    version = station.wait_message("AUTOPILOT_VERSION")
     assert version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
     assert not version.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_FTP  # params by protocol
-    station.send(station.link.mav.param_request_list_encode(1, 1))
+    station.send(station.mav.param_request_list_encode(1, 1))
     got: dict[int, str] = {}
     end = time.monotonic() + 10
     while len(got) < N_PARAMS and time.monotonic() < end:
-        msg = station.expect("PARAM_VALUE", 5)
+        msg = station.wait_message("PARAM_VALUE", timeout=5)
         assert msg.param_count == N_PARAMS
         got[msg.param_index] = mavlink_text(msg.param_id)
         if msg.param_index == N_PARAMS - 1:
             for missing in set(range(N_PARAMS)) - set(got):
-                station.send(station.link.mav.param_request_read_encode(1, 1, b"", missing))
+                station.send(station.mav.param_request_read_encode(1, 1, b"", missing))
     assert sorted(got) == list(range(N_PARAMS))
     for index in (0, 9, N_PARAMS - 1):  # QGC's re-reads by index
-        station.send(station.link.mav.param_request_read_encode(1, 1, b"", index))
-        reread = station.expect("PARAM_VALUE", predicate=lambda m: m.param_index == index)
+        station.send(station.mav.param_request_read_encode(1, 1, b"", index))
+        reread = station.wait_message("PARAM_VALUE", lambda m: m.param_index == index)
         assert mavlink_text(reread.param_id) == got[index]
     for mission_type in (0, 1, 2):  # mission, fence, rally
-        station.send(station.link.mav.mission_request_list_encode(1, 1, mission_type))
-        count = station.expect("MISSION_COUNT", predicate=lambda m: m.mission_type == mission_type)
+        station.send(station.mav.mission_request_list_encode(1, 1, mission_type))
+        count = station.wait_message("MISSION_COUNT", lambda m: m.mission_type == mission_type)
         assert count.count == 0
 
 
@@ -107,7 +78,7 @@ def test_vehicle_telemetry(flight):
     values = {}
     end = time.monotonic() + 10
     while not wanted <= set(values) and time.monotonic() < end:
-        msg = station.expect("NAMED_VALUE_FLOAT", 5)
+        msg = station.wait_message("NAMED_VALUE_FLOAT", timeout=5)
         values[mavlink_text(msg.name)] = msg.value
     assert wanted <= set(values)
     assert 300 < values["TETHER_T"] < 800
@@ -115,9 +86,9 @@ def test_vehicle_telemetry(flight):
     rpm = [values[f"RPM_{r}"] for r in "ABDE"]
     assert all(130 < r < 160 for r in rpm), rpm  # about 14.7 rad/s = 140 rpm, each its own way
     assert values["P_REGEN"] >= 0.0
-    gps = station.expect("GPS_RAW_INT", 5)
+    gps = station.wait_message("GPS_RAW_INT", timeout=5)
     assert gps.fix_type >= 3 and gps.satellites_visible > 4
-    state = station.expect("EXTENDED_SYS_STATE", 5)
+    state = station.wait_message("EXTENDED_SYS_STATE", timeout=5)
     assert state.landed_state == mavlink.MAV_LANDED_STATE_IN_AIR
 
 
@@ -125,43 +96,43 @@ def test_silent_station_is_reported_and_the_reference_held(flight):
     station, _ = flight
     station.heartbeat()
     q = conventions.quaternion_from_euler(0.0, math.radians(5.2), 0.0)
-    station.send(station.link.mav.set_attitude_target_encode(
+    station.send(station.mav.set_attitude_target_encode(
         0, 1, 1, 0x47, [float(c) for c in q], 0, 0, 0, 0))
-    station.expect("ATTITUDE_TARGET", 5, lambda m: abs(
-        conventions.euler_from_quaternion(m.q)[1] - math.radians(5.2)) < 1e-5)
-    lost = station.expect("STATUSTEXT", 6, lambda m: "lost" in mavlink_text(m.text))
+    station.wait_message("ATTITUDE_TARGET", lambda m: abs(
+        conventions.euler_from_quaternion(m.q)[1] - math.radians(5.2)) < 1e-5, 5)
+    lost = station.wait_text("lost", 6)
     assert "holding beta_r 5.20" in mavlink_text(lost.text)
     time.sleep(1.0)
-    target = station.expect("ATTITUDE_TARGET", 5)
+    target = station.wait_message("ATTITUDE_TARGET", timeout=5)
     assert math.degrees(conventions.euler_from_quaternion(target.q)[1]) == pytest.approx(5.2,
                                                                                         abs=1e-4)
-    hb = station.expect("HEARTBEAT", 5, lambda m: m.get_srcComponent() == 1)
+    hb = station.wait_message("HEARTBEAT", lambda m: m.get_srcComponent() == 1, 5)
     assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED  # still braking
     station.heartbeat()
-    station.expect("STATUSTEXT", 5, lambda m: "regained" in mavlink_text(m.text))
+    station.wait_text("regained", 5)
 
 
 def test_parameters_persist_across_a_restart(tmp_path):
     station = Station()
     hil, = free_ports(1)
     path = tmp_path / "params.json"
-    args = ("--gcs-port", str(station.link.port), "--param-file", str(path), "--idle-exit", "1")
+    args = ("--gcs-port", str(station.port), "--param-file", str(path), "--idle-exit", "1")
     fc = start_fc(hil, *args)
-    station.expect("HEARTBEAT", 10)
-    station.send(station.link.mav.param_set_encode(1, 1, b"KP_BETA", 80.0, 9))
-    station.expect("PARAM_VALUE", predicate=lambda m: m.param_value == 80.0)
-    station.send(station.link.mav.command_long_encode(
+    station.wait_message("HEARTBEAT", timeout=10)
+    station.send(station.mav.param_set_encode(1, 1, b"KP_BETA", 80.0, 9))
+    station.wait_message("PARAM_VALUE", lambda m: m.param_value == 80.0)
+    station.send(station.mav.command_long_encode(
         1, 1, mavlink.MAV_CMD_PREFLIGHT_STORAGE, 0, 1, 0, 0, 0, 0, 0, 0))
-    ack = station.expect("COMMAND_ACK", predicate=lambda m: m.command == 245)
+    ack = station.wait_message("COMMAND_ACK", lambda m: m.command == 245)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED and path.exists()
     fc.terminate()
     finish(fc, timeout=30)
     fc = start_fc(hil, *args)
-    station.expect("HEARTBEAT", 10)
-    station.send(station.link.mav.param_request_read_encode(1, 1, b"KP_BETA", -1))
-    value = station.expect("PARAM_VALUE", predicate=lambda m: mavlink_text(m.param_id) ==
-                           "KP_BETA")
+    station.wait_message("HEARTBEAT", timeout=10)
+    station.send(station.mav.param_request_read_encode(1, 1, b"KP_BETA", -1))
+    value = station.wait_message("PARAM_VALUE",
+                                 lambda m: mavlink_text(m.param_id) == "KP_BETA")
     assert value.param_value == 80.0
     fc.terminate()
     finish(fc, timeout=30)
-    station.link.close()
+    station.close()

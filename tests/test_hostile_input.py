@@ -12,9 +12,10 @@ import time
 import numpy as np
 import pytest
 
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink_text
+from mavlink_io.endpoint import MavlinkEndpoint
 from tests.faults.hostile import KINDS, HostileStream
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
+from tests.station import Station
 
 PER_PORT = 2500
 RATE_PER_S = 1500  # all ports together
@@ -29,8 +30,8 @@ def _port(line: str, pattern: str) -> int:
 def attacked(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("hostile")
     hil, truth_port = free_ports(2)
-    station = MavlinkEndpoint(system_id=255, component_id=190)
-    truth = MavlinkEndpoint(bind_port=truth_port)
+    station = Station()
+    truth = Station(bind_port=truth_port)
     fc = start_fc(hil, "--gcs-port", str(station.port), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(tmp / "fc.json"))
     sitl = start_sitl(hil, truth_port, "--speed", "1", "--duration", "32", "--stats",
@@ -39,15 +40,8 @@ def attacked(tmp_path_factory):
                "sitl_truth": ("127.0.0.1", _port(sitl.ready_line, r"from port (\d+)")),
                "fc_hil": ("127.0.0.1", _port(fc.ready_line, r"from port (\d+)")),
                "fc_station": ("127.0.0.1", _port(fc.ready_line, r"station socket (\d+)"))}
-    end = time.monotonic() + 40
-    while time.monotonic() < end:  # attack once the flight controller is controlling
-        texts = [mavlink_text(m.text) for m, _, _ in station.receive(0.1)
-                 if m.get_type() == "STATUSTEXT"]
-        if any("control on" in t for t in texts):
-            break
-    else:
-        raise AssertionError("the flight controller never started controlling")
-    attacker = MavlinkEndpoint()
+    station.wait_text("control on", 40)  # attack once the flight controller is controlling
+    attacker = MavlinkEndpoint()  # raw datagrams, from a port nobody knows
     stream = HostileStream(np.random.default_rng(2026))
     sent = {name: 0 for name in targets}
     start = time.monotonic()
@@ -55,7 +49,7 @@ def attacked(tmp_path_factory):
         name = list(targets)[i % len(targets)]
         attacker.send_bytes(stream.next(), targets[name])
         sent[name] += 1
-        truth.receive(0.0)  # keep the truth stream drained
+        truth.receive()  # keep the truth stream drained
         ahead = (i + 1) / RATE_PER_S - (time.monotonic() - start)
         if ahead > 0:
             time.sleep(ahead)

@@ -5,57 +5,39 @@ replaced, a killed SITL noticed. Loopback only; each run bounded."""
 from __future__ import annotations
 
 import json
-import math
 import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
 import pytest
 
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink_text
-from tests.sitl_harness import ROOT, finish, free_ports, start_fc, start_sitl
+from tests.sitl_harness import finish, free_ports, start_fc, start_proxy, start_sitl, stop
+from tests.station import Station, collect
 
 FC_ARGS = ("--initial-brakes=-0.41,-0.21", "--idle-exit", "4")
 
 
-def start_proxy(listen: int, sitl_port: int, *args: str):
-    proc = subprocess.Popen([sys.executable, "-m", "tests.faults.lossy_proxy", "--listen",
-                             str(listen), "--sitl-port", str(sitl_port), *args], cwd=ROOT,
-                            stderr=subprocess.PIPE, text=True)
-    assert proc.stderr.readline().startswith("lossy_proxy: ready")
-    return proc
-
-
 class Listener:
-    """Collects the truth stream's pitch and a station's status texts."""
+    """The truth stream's pitch and the status texts of the SITL and of a station."""
 
     def __init__(self, truth_port: int):
-        self.truth = MavlinkEndpoint(bind_port=truth_port)
-        self.station = MavlinkEndpoint(system_id=255, component_id=190)
-        self.t, self.beta, self.texts = [], [], []
+        self.truth = Station(bind_port=truth_port, keep=("ATTITUDE",))
+        self.station = Station()
 
     def pump(self, seconds: float, until=None) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            for msg, _, _ in self.truth.receive(0.01):
-                if msg.get_type() == "ATTITUDE":
-                    self.t.append(msg.time_boot_ms * 1e-3)
-                    self.beta.append(math.degrees(msg.pitch))
-                elif msg.get_type() == "STATUSTEXT":  # the SITL's own
-                    self.texts.append(mavlink_text(msg.text))
-            for msg, _, _ in self.station.receive(0.0):
-                if msg.get_type() == "STATUSTEXT":
-                    self.texts.append(mavlink_text(msg.text))
-            if until is not None and until(self):
-                return
+        collect([self.truth, self.station], seconds,
+                until=None if until is None else lambda _: until(self))
+
+    @property
+    def texts(self) -> list[str]:
+        return self.truth.texts + self.station.texts  # the SITL's own, the FC's
 
     def said(self, words: str) -> bool:
-        return any(words in text for text in self.texts)
+        return self.truth.said(words) or self.station.said(words)
 
     def beta_error_after(self, t0: float) -> np.ndarray:
-        t, beta = np.array(self.t), np.array(self.beta)
+        attitude = self.truth.kept["ATTITUDE"]
+        t = np.array([m.time_boot_ms * 1e-3 for m in attitude])
+        beta = np.degrees([m.pitch for m in attitude])
         return np.abs(beta[t >= t0] - 4.5)
 
     def close(self):
@@ -77,10 +59,7 @@ def _lossy_run(tmp_path, duration: float, *proxy_args: str):
         code, err = finish(sitl, timeout=60)
         finish(fc, timeout=60)
     finally:
-        for proc in (sitl, proxy):
-            if proc.poll() is None:
-                proc.terminate()
-        proxy.wait(10)
+        stop(sitl, proxy)  # the proxy writes its counts on SIGTERM
         listener.close()
     assert code == 0, err
     return (listener, json.loads((tmp_path / "sitl.json").read_text()),
@@ -143,8 +122,7 @@ def test_blackout_sensor_loss_detected_and_recovered(tmp_path, reliability):
     finally:
         code, err = finish(sitl, timeout=120)
         finish(fc, timeout=60)
-        proxy.terminate()
-        proxy.wait(10)
+        stop(proxy)
         listener.close()
     assert code == 0, err
     sitl_stats = json.loads((tmp_path / "sitl.json").read_text())

@@ -1,14 +1,12 @@
 """`autogyro run --offline` end to end on the smoke scenario: real process, real files."""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.sitl_harness import ROOT, autogyro
+
 SUMMARY_KEYS = ("beta_error_deg", "chi_peak_deg", "xi_peak_deg", "u_min_nm", "u_max_nm",
                 "omega_before_rad_s", "omega_after_rad_s", "y_c_final_m", "z_c_before_m",
                 "z_c_after_m", "x_c_before_m", "x_c_after_m", "tension_before_n",
@@ -16,8 +14,7 @@ SUMMARY_KEYS = ("beta_error_deg", "chi_peak_deg", "xi_peak_deg", "u_min_nm", "u_
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "gcs_tools.cli", "run", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=600)
+    return autogyro("run", *args)
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,9 @@ import time
 import pytest
 
 from mavlink_io import signing
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
+from mavlink_io.endpoint import mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc
+from tests.station import Station
 
 PASSPHRASE = "tethered autogyro"
 
@@ -32,32 +33,14 @@ def test_key_files(tmp_path):
         signing.load_key(tmp_path / "missing.key")
 
 
-class Station:
-    def __init__(self, key: bytes | None):
-        self.link = MavlinkEndpoint(system_id=255, component_id=190)
-        if key is not None:
-            signing.enable(self.link.mav, key)
-        self.fc = None
-
-    def wait(self, kind, seconds=5.0, predicate=lambda m: True):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            for msg, address, _ in self.link.receive(0.05):
-                if msg.get_srcComponent() == 1:
-                    self.fc = address
-                if msg.get_type() == kind and predicate(msg):
-                    return msg
-        return None
-
-    def param_set(self, value: float) -> bytes:
-        msg = self.link.mav.param_set_encode(1, 1, b"KP_BETA", value, 9)
-        return self.link.send(msg, self.fc)
+def _param_set(station, value: float) -> bytes:
+    return station.send(station.mav.param_set_encode(1, 1, b"KP_BETA", value, 9))
 
 
 def _kp(station) -> float | None:
-    station.link.send(station.link.mav.param_request_read_encode(1, 1, b"KP_BETA", -1),
-                      station.fc)
-    reply = station.wait("PARAM_VALUE", 3, lambda m: mavlink_text(m.param_id) == "KP_BETA")
+    station.send(station.mav.param_request_read_encode(1, 1, b"KP_BETA", -1))
+    reply = station.maybe_message("PARAM_VALUE", lambda m: mavlink_text(m.param_id) == "KP_BETA",
+                                  3)
     return None if reply is None else reply.param_value
 
 
@@ -66,32 +49,34 @@ def test_signed_link_refuses_the_unsigned_the_wrong_and_the_replayed(tmp_path, r
     key_file = tmp_path / "gcs.key"
     key_file.write_text(PASSPHRASE)
     key = signing.load_key(key_file)
-    good, unsigned, wrong = Station(key), Station(None), Station(b"\x01" * 32)
+    good, unsigned, wrong = [Station(signing_key=k) for k in (key, None, b"\x01" * 32)]
     hil, = free_ports(1)
     stats = tmp_path / "fc.json"
-    ports = [a for s in (good, unsigned, wrong) for a in ("--gcs-port", str(s.link.port))]
+    ports = [a for s in (good, unsigned, wrong) for a in ("--gcs-port", str(s.port))]
     fc = start_fc(hil, *ports, "--signing-key", str(key_file), "--stats", str(stats))
     try:
-        for station in (good, unsigned, wrong):
-            assert station.wait("HEARTBEAT", 10) is not None  # the vehicle is visible to all
+        for station in (good, unsigned, wrong):  # the vehicle is visible to all
+            assert station.maybe_message("HEARTBEAT", timeout=10) is not None
         assert _kp(good) == 100.0
-        captured = good.param_set(70.0)
-        assert good.wait("PARAM_VALUE", 3, lambda m: m.param_value == 70.0) is not None
-        good.param_set(75.0)
-        assert good.wait("PARAM_VALUE", 3, lambda m: m.param_value == 75.0) is not None
-        unsigned.param_set(10.0)
-        wrong.param_set(20.0)
-        good.link.send_bytes(captured, good.fc)  # a replay of the signed 70
-        unsigned.link.send(unsigned.link.mav.command_long_encode(
-            1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0), unsigned.fc)
-        assert unsigned.wait("COMMAND_ACK", 1.0) is None  # not even acknowledged
+        captured = _param_set(good, 70.0)
+        assert good.maybe_message("PARAM_VALUE", lambda m: m.param_value == 70.0, 3) is not None
+        _param_set(good, 75.0)
+        assert good.maybe_message("PARAM_VALUE", lambda m: m.param_value == 75.0, 3) is not None
+        _param_set(unsigned, 10.0)
+        _param_set(wrong, 20.0)
+        good.send_bytes(captured)  # a replay of the signed 70
+        unsigned.send(unsigned.mav.command_long_encode(
+            1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0))
+        assert unsigned.maybe_message("COMMAND_ACK", timeout=1.0) is None  # not even acknowledged
         time.sleep(0.3)
         assert _kp(good) == 75.0  # none of the three took effect
-        assert unsigned.wait("HEARTBEAT", 3, lambda m: m.base_mode &
-                             mavlink.MAV_MODE_FLAG_SAFETY_ARMED) is not None  # still armed
+        assert unsigned.maybe_message("HEARTBEAT", lambda m: m.base_mode &
+                                      mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 3) is not None  # armed
     finally:
         fc.terminate()
         finish(fc, timeout=30)
+        for station in (good, unsigned, wrong):
+            station.close()
     result = json.loads(stats.read_text())
     assert result["station_signature_refusals"] >= 4
     assert result["parameters"]["KP_BETA"] == 75.0

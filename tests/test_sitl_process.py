@@ -6,13 +6,16 @@ import json
 import math
 import signal
 import socket
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pytest
 
 from mavlink_io.endpoint import MavlinkEndpoint
-from tests.sitl_harness import finish, free_ports, run_pair, start_minimal_fc, start_sitl
+from tests.sitl_harness import ROOT, finish, free_ports, run_pair, start_minimal_fc, start_sitl
+from tests.station import Station
 
 DURATION = "2"  # simulated seconds: 500 lockstep steps at 250 Hz
 
@@ -48,32 +51,18 @@ def test_dropped_packets_cost_resends_not_the_trajectory(tmp_path, baseline):
     np.testing.assert_array_equal(lossy["final_state"], baseline["final_state"])
 
 
-def _truth_listener(port):
-    return MavlinkEndpoint(bind_port=port, system_id=255, component_id=190)
-
-
-def _collect(link, seconds, until=None):
-    found = []
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        found += link.receive(0.05)
-        if until and until(found):
-            break
-    return found
-
-
 def test_truth_stream_in_mavlink_convention(tmp_path):
     hil, truth = free_ports(2)
-    listener = _truth_listener(truth)
+    listener = Station(bind_port=truth)
     fc = start_minimal_fc(hil)
     sitl = start_sitl(hil, truth, "--speed", "max", "--duration", DURATION)
-    messages = _collect(listener, 60, lambda m: sitl.poll() is not None)
-    messages += _collect(listener, 0.3)
+    messages = listener.collect(60, until=lambda _: sitl.poll() is not None)
+    messages += listener.collect(0.3)
     finish(sitl)
     finish(fc)
     listener.close()
     kinds = {}
-    for msg, _, _ in messages:
+    for msg in messages:
         kinds.setdefault(msg.get_type(), []).append(msg)
     for kind in ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED", "NAMED_VALUE_FLOAT",
                  "GLOBAL_POSITION_INT"):
@@ -89,28 +78,27 @@ def test_truth_stream_in_mavlink_convention(tmp_path):
     assert len(kinds["ATTITUDE"]) >= 90  # 50 Hz of simulated time
 
 
-def _param_exchange(link, address, name, value=None):
+def _param_exchange(station, name, value=None):
     if value is None:
-        link.send(link.mav.param_request_read_encode(1, 51, name.encode(), -1), address)
+        station.send(station.mav.param_request_read_encode(1, 51, name.encode(), -1))
     else:
-        link.send(link.mav.param_set_encode(1, 51, name.encode(), value, 9), address)
-    found = _collect(link, 5, lambda m: any(x.get_type() == "PARAM_VALUE" for x, _, _ in m))
-    return [m for m, _, _ in found if m.get_type() == "PARAM_VALUE"][-1]
+        station.send(station.mav.param_set_encode(1, 51, name.encode(), value, 9))
+    found = station.collect(5, lambda m: any(x.get_type() == "PARAM_VALUE" for x in m))
+    return [m for m in found if m.get_type() == "PARAM_VALUE"][-1]
 
 
 def test_sim_parameters_change_the_wind(tmp_path, baseline):
     hil, truth = free_ports(2)
-    gcs = _truth_listener(truth)
+    gcs = Station(bind_port=truth)
     fc = start_minimal_fc(hil)
     stats = tmp_path / "wind.json"
     sitl = start_sitl(hil, truth, "--speed", "1", "--duration", "3", "--seed", "7",
                       "--stats", str(stats))
-    first = _collect(gcs, 10, lambda m: bool(m))
-    address = first[0][1]
-    assert _param_exchange(gcs, address, "SIM_WIND_SPD").param_value == pytest.approx(10.0)
-    refused = _param_exchange(gcs, address, "SIM_WIND_SPD", 100.0)
+    assert gcs.collect(10, until=bool)  # the truth stream: where it comes from takes SIM_*
+    assert _param_exchange(gcs, "SIM_WIND_SPD").param_value == pytest.approx(10.0)
+    refused = _param_exchange(gcs, "SIM_WIND_SPD", 100.0)
     assert refused.param_value == pytest.approx(10.0)  # out of range: unchanged
-    accepted = _param_exchange(gcs, address, "SIM_WIND_SPD", 13.0)
+    accepted = _param_exchange(gcs, "SIM_WIND_SPD", 13.0)
     assert accepted.param_value == pytest.approx(13.0)
     code, err = finish(sitl)
     finish(fc)
@@ -163,7 +151,7 @@ def test_hil_messages_and_clamped_controls(tmp_path):
 
     hil, truth = free_ports(2)
     fc = MavlinkEndpoint(remote=("127.0.0.1", hil), system_id=1, component_id=1)
-    gcs = _truth_listener(truth)
+    gcs = Station(bind_port=truth)
     stats = tmp_path / "clamp.json"
     sitl = start_sitl(hil, truth, "--speed", "max", "--duration", "1", "--stats", str(stats))
     fc.send(fc.mav.heartbeat_encode(18, 8, 0, 0, 4))
@@ -179,7 +167,8 @@ def test_hil_messages_and_clamped_controls(tmp_path):
                 fc.send(encode_controls(fc.mav, msg.time_usec, bad))
             if kind == "HEARTBEAT":
                 assert msg.get_srcComponent() != 1
-    texts = [m.text for m, _, _ in _collect(gcs, 0.5) if m.get_type() == "STATUSTEXT"]
+    gcs.collect(0.5)
+    texts = gcs.texts
     fc.close()
     gcs.close()
     code, err = finish(sitl)
@@ -205,11 +194,6 @@ def test_instance_offsets_every_default_port():
 
 
 def test_help_explains_and_bad_options_are_refused():
-    import subprocess
-    import sys
-
-    from tests.sitl_harness import ROOT
-
     help_text = subprocess.run([sys.executable, "-m", "sitl", "--help"], cwd=ROOT,
                                capture_output=True, text=True).stdout
     for option in ("--speed", "--instance", "--seed", "--free-run", "--faults", "--params"):
@@ -230,7 +214,7 @@ def test_flight_controller_loss_releases_the_brakes_and_carries_on(tmp_path):
     time.sleep(1.5)
     fc.kill()
     code, err = finish(sitl, timeout=60)
-    fc.communicate()
+    finish(fc)
     assert code == 0, err
     result = json.loads(stats.read_text())
     assert result["lockstep_losses"] == 1

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +16,7 @@ from gcs_tools.offline import SIGNALS
 from gcs_tools.scenario import ScenarioError, scenario_from_dict
 from sitl import vehicle_faults as vf
 from sitl.sensors.suite import SensorFrame
-
-ROOT = Path(__file__).resolve().parents[1]
+from tests.sitl_harness import ROOT, autogyro
 
 
 def test_brake_faults_override_the_command_only_while_active():
@@ -77,9 +74,7 @@ def test_fault_mistakes_are_named(fault, message):
 
 
 def _run(scenario: Path, out: Path, *args) -> dict:
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "run", str(scenario), "--out",
-                           str(out), "--quiet", *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=900)
+    proc = autogyro("run", str(scenario), "--out", str(out), "--quiet", *args, timeout=900)
     assert "Traceback" not in proc.stderr, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert proc.returncode == (0 if summary["passed"] else 1)
@@ -88,7 +83,8 @@ def _run(scenario: Path, out: Path, *args) -> dict:
 
 def _scenario(tmp_path, name, fault: str, checks: str) -> Path:
     path = tmp_path / f"{name}.toml"
-    path.write_text(f'name = "{name}"\nduration_s = 60\n[[faults]]\n{fault}\n[[checks]]\n{checks}\n')
+    path.write_text(f'name = "{name}"\nduration_s = 60\n[[faults]]\n{fault}\n[[checks]]\n'
+                    f'{checks}\n')
     return path
 
 
