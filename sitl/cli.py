@@ -66,6 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "hold the clock at 0 until it does, for reproducible runs)")
     p.add_argument("--lockstep-timeout", type=float, default=1.0, metavar="S",
                    help="after S s without an answer, release the brakes and run free (default 1)")
+    p.add_argument("--resend-ms", type=float, default=20.0, metavar="MS",
+                   help="in lockstep, resend a step's sensors after MS ms without its answer "
+                        "(default 20)")
     p.add_argument("--stats", metavar="FILE", help="write the run's statistics as JSON")
     p.add_argument("--trim-file", metavar="FILE",
                    help="write the trim (state, steady brakes, rotor speeds) as JSON before "
@@ -93,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ParameterError(f"--instance {args.instance}: must be in [0, 100]")
         if not 0.1 <= args.dt_ms <= 20.0:
             raise ParameterError(f"--dt-ms {args.dt_ms}: must be in [0.1, 20]")
+        if not 1.0 <= args.resend_ms <= 1000.0:
+            raise ParameterError(f"--resend-ms {args.resend_ms}: must be in [1, 1000]")
         params, faults = _initial(args)
         start = trim(params, args.beta)
         options = SitlOptions(speed=args.speed, seed=args.seed, dt_s=args.dt_ms / 1000.0,
@@ -101,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                                                        args.truth_port),
                               free_run=args.free_run,
                               lockstep_timeout_s=args.lockstep_timeout,
+                              resend_s=args.resend_ms / 1000.0,
                               duration_s=args.duration, faults=faults)
         sitl = Sitl(params, start.x, options, brakes_nm=start.brakes_nm)
     except (ParameterError, FaultError, TrimError, PortInUseError, ValueError) as err:
