@@ -119,6 +119,8 @@ def main(argv=None) -> int:
              "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
              if periods.size else None,
              "control_period_mean_ms": float(periods.mean() * 1e3) if periods.size else None,
+             "control_periods_sim_ms": {f"{us / 1e3:g}": n for us, n in
+                                        sorted(fc.control_sim_periods.items())},
              "station_bad_frames": fc.face.link.counters.bad_frames,
              "station_signature_refusals": signing.refused(fc.face.link.mav),
              "hil_bad_frames": fc.hil.counters.bad_frames,

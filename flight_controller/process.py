@@ -109,6 +109,8 @@ class FlightController:
         self.last_gps = None
         self.control_periods: list[float] = []  # wall-clock seconds between control updates
         self._last_control_wall: float | None = None
+        self.control_sim_periods: dict[int, int] = {}  # simulated us between updates: count
+        self._last_control_usec: int | None = None
 
     def _initial_brakes(self) -> np.ndarray | None:
         brakes = self.options.initial_brakes_nm
@@ -284,7 +286,10 @@ class FlightController:
         now = time.monotonic()
         if self._last_control_wall is not None:
             self.control_periods.append(now - self._last_control_wall)
+            period = self.time_usec - self._last_control_usec
+            self.control_sim_periods[period] = self.control_sim_periods.get(period, 0) + 1
         self._last_control_wall = now
+        self._last_control_usec = self.time_usec
         ekf = self.ekf
         self.autopilot.update(Estimate(np.array(conventions.model_from_euler(*ekf.euler)),
                                        conventions.from_ned(ekf.position_ned),
