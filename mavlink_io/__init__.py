@@ -6,3 +6,5 @@ It imports neither the vehicle model nor Numba, so a process that only speaks MA
 flight controller, a ground station, a user's test) starts in a fraction of a second. Everything
 above it (sitl, flight_controller, gcs_tools) may import it; it imports none of them.
 """
+
+__version__ = "0.1.0"  # the project's version (pyproject.toml), once for every process

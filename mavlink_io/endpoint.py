@@ -87,7 +87,8 @@ class MavlinkEndpoint:
             self.sock.close()
             if err.errno == errno.EADDRINUSE:
                 raise PortInUseError(f"{what}: UDP port {bind_port} on {bind_host} is already in "
-                                     f"use by another process (choose another with {option})")
+                                     f"use by another process (choose another with {option})"
+                                     ) from None
             raise
         self.sock.setblocking(False)
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
@@ -100,12 +101,19 @@ class MavlinkEndpoint:
     def port(self) -> int:
         return self.sock.getsockname()[1]
 
+    def pack(self, msg) -> bytes:
+        """msg as one frame, with this link's next sequence number (stations count lost frames
+        by the gaps)."""
+        buf = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) % 256
+        return buf
+
     def send(self, msg, address: tuple[str, int] | None = None) -> bytes | None:
         """Packs and sends msg to `address`, else the remote, else the last peer; returns bytes."""
         target = address or self.remote or self.peer
         if target is None:
             return None
-        buf = msg.pack(self.mav)
+        buf = self.pack(msg)
         self.send_bytes(buf, target)
         return buf
 

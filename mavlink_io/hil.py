@@ -3,7 +3,9 @@
 Besides the PX4 set (HIL_SENSOR, HIL_GPS, HIL_STATE_QUATERNION) the vehicle's two other
 instruments go to the flight controller at 10 Hz as NAMED_VALUE_FLOAT: the braking generators'
 tachometers (RPM_A, RPM_B, RPM_D, RPM_E, rpm, positive in each rotor's own spin sense) and
-the tether load cell at C (TETHER_T, N). ESC_STATUS would be the natural message, but pymavlink's
+the tether load cell at C (TETHER_T, N); and once a second, first in its datagram, the trim's
+steady braking (TRIM_U1..TRIM_U4, Nm), so that a flight controller starts its integrators there
+without being told. ESC_STATUS would be the natural message, but pymavlink's
 common dialect (2.4.50) does not have it. Both instruments are ideal (no noise): they are
 telemetry for the ground station, not inputs of the estimator or the control law.
 
@@ -25,7 +27,13 @@ import numpy as np
 
 from . import conventions
 from .endpoint import mavlink, saturate, saturate_int16
-from .identity import LOCKSTEP_FLAG, ROTOR_RPM_NAMES, TETHER_TENSION_NAME, TORQUE_LIMIT_NM
+from .identity import (
+    LOCKSTEP_FLAG,
+    ROTOR_RPM_NAMES,
+    TETHER_TENSION_NAME,
+    TORQUE_LIMIT_NM,
+    TRIM_BRAKE_NAMES,
+)
 from .sensors import HIL_SENSOR_FIELDS
 
 STANDARD_GRAVITY_M_S2 = 9.80665  # 1 g: the unit of HIL_STATE_QUATERNION's accelerations (mG)
@@ -96,6 +104,13 @@ def instruments(mav, time_usec: int, rotor_speeds_rad_s, tension_n: float) -> li
     values[TETHER_TENSION_NAME] = tension_n
     return [mav.named_value_float_encode(boot_ms, name.encode(), float(value))
             for name, value in values.items()]
+
+
+def trim_brakes(mav, time_usec: int, brakes_nm) -> list:
+    """The trim's steady braking u_1..u_4 (Nm) as NAMED_VALUE_FLOATs TRIM_U1..TRIM_U4."""
+    boot_ms = int(time_usec // 1000) & 0xFFFFFFFF
+    return [mav.named_value_float_encode(boot_ms, name.encode(), float(u))
+            for name, u in zip(TRIM_BRAKE_NAMES, brakes_nm)]
 
 
 def hil_sensor(mav, time_usec: int, values: dict, fields_updated: int):

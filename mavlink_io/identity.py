@@ -6,13 +6,18 @@ from __future__ import annotations
 LOOPBACK = "127.0.0.1"
 
 # --- ports (docs/interfaces.md) ------------------------------------------------------------
-HIL_PORT = 4560  # the SITL listens; the flight controller sends to it
-TRUTH_PORT = 14560  # the SITL's truth stream goes here
-GCS_PORTS = (14550, 14540)  # where the flight controller sends its station telemetry
-INSTANCE_PORT_STEP = 10  # --instance N moves every default port by 10 N
+# PX4's multi-vehicle convention: instance N is system 1 + N, its own ports are the defaults
+# moved by N, and the station port 14550 is shared: every flight controller SENDS to it (a UDP
+# port has one listener: the station), and the station tells the vehicles apart by system id.
+HIL_PORT = 4560  # + N: the SITL listens; the flight controller sends to it
+TRUTH_PORT = 14560  # + N: the SITL's truth stream goes here
+STATION_PORT = 14550  # shared by every instance: QGroundControl, MAVProxy
+SCRIPT_PORT = 14540  # + N: MAVSDK and scripts, one vehicle each
+GCS_PORTS = (STATION_PORT, SCRIPT_PORT)  # where instance 0 sends its station telemetry
+MAX_INSTANCE = 9  # SCRIPT_PORT + N stays below the shared STATION_PORT
 
 # --- system and component ids ----------------------------------------------------------------
-SYSTEM_ID = 1  # the vehicle: flight controller and SITL alike
+SYSTEM_ID = 1  # instance 0's vehicle: flight controller and SITL alike (instance N: 1 + N)
 FC_COMPONENT_ID = 1  # MAV_COMP_ID_AUTOPILOT1: what ground stations talk to
 SITL_COMPONENT_ID = 51  # not 1: the flight controller is component 1 to ground stations
 GCS_SYSTEM_ID = 255  # the scripted ground station (MAVProxy's and QGC's usual id)
@@ -22,6 +27,7 @@ GCS_COMPONENT_ID = 190  # MAV_COMP_ID_MISSIONPLANNER; its truth-stream socket us
 ROTOR_NAMES = ("A", "B", "D", "E")  # u_1..u_4 act on these, in this order
 ROTOR_RPM_NAMES = tuple(f"RPM_{r}" for r in ROTOR_NAMES)  # the tachometers' NAMED_VALUE_FLOATs
 TETHER_TENSION_NAME = "TETHER_T"  # the load cell at C, N
+TRIM_BRAKE_NAMES = tuple(f"TRIM_U{i}" for i in range(1, 5))  # the trim's steady u_1..u_4, Nm
 HOME = (28.6024, -81.2001, 30.0)  # the anchor: lat deg, lon deg, alt m AMSL (UCF, Orlando)
 
 # --- the HIL link -----------------------------------------------------------------------------
@@ -33,5 +39,30 @@ INSTRUMENTS_HZ = 10.0  # the tachometers and the tether load cell
 
 
 def instance_port(base: int, instance: int, explicit: int | None = None) -> int:
-    """An explicitly given port as is; otherwise the default moved by 10 per instance."""
-    return explicit if explicit is not None else base + INSTANCE_PORT_STEP * instance
+    """An explicitly given port as is; otherwise the per-instance default moved by N."""
+    return explicit if explicit is not None else base + instance
+
+
+def station_ports(instance: int) -> tuple[int, int]:
+    """Where instance N's flight controller sends its telemetry by default: the shared
+    station port and its own script port."""
+    return STATION_PORT, SCRIPT_PORT + instance
+
+
+def instance_system_id(instance: int, explicit: int | None = None) -> int:
+    """An explicitly given system id as is; otherwise 1 + N."""
+    return explicit if explicit is not None else SYSTEM_ID + instance
+
+
+def instance_error(instance: int) -> str | None:
+    """Why an --instance cannot be used, or None."""
+    if 0 <= instance <= MAX_INSTANCE:
+        return None
+    return (f"--instance {instance}: must be in [0, {MAX_INSTANCE}] (instance N's script port "
+            f"{SCRIPT_PORT} + N must stay below the shared station port {STATION_PORT}); for "
+            f"more vehicles give each its --sysid and explicit ports")
+
+
+def sysid_error(system_id: int) -> str | None:
+    """Why a --sysid cannot be used, or None (0 is MAVLink's broadcast, 255 the stations')."""
+    return None if 1 <= system_id <= 254 else f"--sysid {system_id}: must be in [1, 254]"

@@ -5,6 +5,7 @@ A table is anything with `names` (the parameters in index order), `get(name) -> 
 PARAM_REQUEST_LIST with every PARAM_VALUE, PARAM_REQUEST_READ by name or (with an empty name)
 by index, and PARAM_SET with the value now in force, whether the set was applied or refused, as
 the protocol asks. A PARAM_SET of an unknown name is not answered. All values are REAL32.
+Messages addressed to another system (with system_id given) or component are left alone.
 """
 
 from __future__ import annotations
@@ -28,11 +29,12 @@ class ParameterTable(Protocol):
 
 class ParameterServer:
     """Serves `table` on `endpoint` for messages addressed to `component_id` (or to every
-    component, 0); with component_id None every parameter message is taken."""
+    component, 0) of `system_id` (or to every system, 0); None takes any."""
 
     def __init__(self, endpoint: MavlinkEndpoint, table: ParameterTable,
-                 component_id: int | None = None):
+                 component_id: int | None = None, system_id: int | None = None):
         self.endpoint, self.table, self.component_id = endpoint, table, component_id
+        self.system_id = system_id
         self.refused_sets = 0  # unknown names, non-finite or refused values
 
     def handle(self, msg, address) -> str | None:
@@ -63,7 +65,14 @@ class ParameterServer:
         self._value(name, names.index(name), names, address)
         return name if applied else None
 
+    def send_value(self, name: str, address) -> None:
+        """PARAM_VALUE of one parameter (e.g. a change, to the other stations)."""
+        names = list(self.table.names)
+        self._value(name, names.index(name), names, address)
+
     def _for_us(self, msg) -> bool:
+        if self.system_id is not None and msg.target_system not in (0, self.system_id):
+            return False
         return self.component_id is None or msg.target_component in (0, self.component_id)
 
     def _value(self, name: str, index: int, names: list[str], address) -> None:

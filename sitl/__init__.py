@@ -1,3 +1,5 @@
 """autogyro-sitl: software-in-the-loop simulator of a tethered quad-rotor autogyro."""
 
-__version__ = "0.1.0"
+from mavlink_io import __version__
+
+__all__ = ["__version__"]

@@ -8,7 +8,15 @@ import sys
 from pathlib import Path
 
 from mavlink_io.endpoint import PortInUseError
-from mavlink_io.identity import HIL_PORT, TRUTH_PORT, instance_port
+from mavlink_io.identity import (
+    HIL_PORT,
+    MAX_INSTANCE,
+    TRUTH_PORT,
+    instance_error,
+    instance_port,
+    instance_system_id,
+    sysid_error,
+)
 
 from . import __version__
 from .model.params import ParameterError, VehicleParams, load_params
@@ -50,22 +58,29 @@ def build_parser() -> argparse.ArgumentParser:
                    help="1 = real time (default), N = N x real time, max = as fast as the "
                         "flight controller answers")
     p.add_argument("--instance", type=int, default=0, metavar="N",
-                   help="adds 10*N to every port, so parallel runs never collide (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+                   help=f"vehicle N of several (0-{MAX_INSTANCE}, default 0): system id 1 + N, "
+                        f"HIL port {HIL_PORT} + N, truth port {TRUTH_PORT} + N")
+    p.add_argument("--sysid", type=int, metavar="ID",
+                   help="MAVLink system id, exactly (default 1 + instance; give the flight "
+                        "controller the same)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="sensor-noise and turbulence seed (default 0)")
     p.add_argument("--duration", type=float, metavar="S",
                    help="stop after S simulated seconds (default: run until SIGINT/SIGTERM)")
-    p.add_argument("--dt-ms", type=float, default=4.0,
+    p.add_argument("--dt-ms", type=float, default=4.0, metavar="MS",
                    help="physics step = IMU period, ms (default 4: 250 Hz)")
-    p.add_argument("--hil-port", type=int,
-                   help=f"HIL port, exactly (default {HIL_PORT} + 10 x instance)")
-    p.add_argument("--truth-port", type=int,
-                   help=f"where the truth stream goes, exactly (default {TRUTH_PORT} + 10 x "
+    p.add_argument("--hil-port", type=int, metavar="PORT",
+                   help=f"HIL port, exactly (default {HIL_PORT} + instance)")
+    p.add_argument("--truth-port", type=int, metavar="PORT",
+                   help=f"where the truth stream goes, exactly (default {TRUTH_PORT} + "
                         f"instance)")
     p.add_argument("--free-run", action="store_true",
                    help="integrate in real time before the flight controller answers (default: "
                         "hold the clock at 0 until it does, for reproducible runs)")
     p.add_argument("--lockstep-timeout", type=float, default=1.0, metavar="S",
                    help="after S s without an answer, release the brakes and run free (default 1)")
+    p.add_argument("--progress", type=float, default=10.0, metavar="S",
+                   help="a progress line on stderr every S wall seconds (default 10; 0: none)")
     p.add_argument("--stats", metavar="FILE", help="write the run's statistics as JSON")
     p.add_argument("--trim-file", metavar="FILE",
                    help="write the trim (state, steady brakes, rotor speeds) as JSON before "
@@ -76,7 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _write_trim(path: str, start) -> None:
     Path(path).write_text(json.dumps({
         "beta_deg": start.beta_deg, "wind_m_s": start.wind_m_s,
-        "brakes_nm": start.brakes_nm.tolist(), "rotor_speed_rad_s": start.rotor_speed_rad_s.tolist(),
+        "brakes_nm": start.brakes_nm.tolist(),
+        "rotor_speed_rad_s": start.rotor_speed_rad_s.tolist(),
         "x": start.x.tolist()}) + "\n")
 
 
@@ -89,8 +105,12 @@ def _initial(args) -> tuple[VehicleParams, tuple]:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if not 0 <= args.instance <= 100:
-            raise ParameterError(f"--instance {args.instance}: must be in [0, 100]")
+        for problem in (instance_error(args.instance),
+                        sysid_error(instance_system_id(args.instance, args.sysid))):
+            if problem:
+                raise ParameterError(problem)
+        if args.progress < 0.0:
+            raise ParameterError(f"--progress {args.progress}: must be >= 0 s")
         if not 0.1 <= args.dt_ms <= 20.0:
             raise ParameterError(f"--dt-ms {args.dt_ms}: must be in [0.1, 20]")
         params, faults = _initial(args)
@@ -101,7 +121,9 @@ def main(argv: list[str] | None = None) -> int:
                                                        args.truth_port),
                               free_run=args.free_run,
                               lockstep_timeout_s=args.lockstep_timeout,
-                              duration_s=args.duration, faults=faults)
+                              duration_s=args.duration, faults=faults,
+                              system_id=instance_system_id(args.instance, args.sysid),
+                              progress_s=args.progress)
         sitl = Sitl(params, start.x, options, brakes_nm=start.brakes_nm)
     except (ParameterError, FaultError, TrimError, PortInUseError, ValueError) as err:
         print(f"autogyro-sitl: error: {err}", file=sys.stderr)

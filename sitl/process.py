@@ -26,14 +26,30 @@ import select
 import signal
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink
-from mavlink_io.hil import decode_controls, hil_gps, hil_sensor, instruments, state_quaternion
-from mavlink_io.identity import (HIL_PORT, INSTRUMENTS_HZ, LOOPBACK, SITL_COMPONENT_ID, SPIN_S,
-                                 SYSTEM_ID, TRUTH_PORT, TRUTH_QUATERNION_HZ)
+from mavlink_io.hil import (
+    decode_controls,
+    hil_gps,
+    hil_sensor,
+    instruments,
+    state_quaternion,
+    trim_brakes,
+)
+from mavlink_io.identity import (
+    HIL_PORT,
+    INSTRUMENTS_HZ,
+    LOOPBACK,
+    SITL_COMPONENT_ID,
+    SPIN_S,
+    SYSTEM_ID,
+    TRUTH_PORT,
+    TRUTH_QUATERNION_HZ,
+)
+from mavlink_io.parameters import PARAMETER_MESSAGES, ParameterServer
 
 from . import vehicle_faults
 from .model.model import DivergenceError, Model, StepResult
@@ -62,6 +78,8 @@ class SitlOptions:
     free_run: bool = False
     duration_s: float | None = None
     faults: tuple = ()  # vehicle_faults.VehicleFault (the --faults file)
+    system_id: int = SYSTEM_ID  # 1 + instance unless given
+    progress_s: float = 0.0  # a progress line on stderr every this many wall seconds (0: none)
 
 
 @dataclass
@@ -108,20 +126,24 @@ class Sitl:
         self.rng = np.random.default_rng(options.seed)
         self.sensor_state = self.suite.initial_state(self.rng)
         self.hil = MavlinkEndpoint(bind_port=options.hil_port, bind_host=options.host,
-                                   system_id=SYSTEM_ID, component_id=SITL_COMPONENT_ID,
+                                   system_id=options.system_id, component_id=SITL_COMPONENT_ID,
                                    what="SITL HIL link", option="--instance or --hil-port")
         self.truth_link = MavlinkEndpoint(remote=(options.host, options.truth_port),
-                                          bind_host=options.host, system_id=SYSTEM_ID,
+                                          bind_host=options.host, system_id=options.system_id,
                                           component_id=SITL_COMPONENT_ID)
         env = params.environment
         self.stream = TruthStream(self.truth_link, env.wind_speed_m_per_s, env.wind_direction_deg,
-                                  home=self._home())
+                                  home=self._home(), system_id=options.system_id)
+        # the SIM_* parameters on the HIL link too: the flight controller relays them to stations
+        self.hil_params = ParameterServer(self.hil, self.stream.parameters, SITL_COMPONENT_ID,
+                                          options.system_id)
         self.wind_field = WindField(env.turbulence_sigma_m_per_s, env.turbulence_length_m,
                                     options.dt_s, np.random.default_rng([options.seed, 1]))
         self.wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
         self.x = np.asarray(x0, dtype=float)
         self.k = 0
         self.u = np.zeros(4) if brakes_nm is None else np.asarray(brakes_nm, dtype=float)
+        self.trim_brakes_nm = None if brakes_nm is None else self.u.copy()  # told to the FC
         self.lockstep = False
         self.fc_address = None
         self.stats = SitlStats()
@@ -133,6 +155,7 @@ class Sitl:
         self._frozen: dict = {}  # stuck sensors' readings at onset
         self._heard_controls = False
         self._lockstep_started = None
+        self._next_progress = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
         self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot), self.wind, self.u)
 
@@ -190,8 +213,30 @@ class Sitl:
                 self.stats.lockstep_steps += 1
                 if self._lockstep_started is None:
                     self._lockstep_started = time.monotonic()
+            self._progress(start)
         self._finish(start, lock_pacer, free_pacer)
         return self.stats
+
+    def _progress(self, start: float) -> None:
+        """A line on stderr every progress_s wall seconds: where the run is, and how it goes."""
+        every = self.options.progress_s
+        if not every:
+            return
+        now = time.monotonic()
+        if self._next_progress is None:
+            self._next_progress = now + every
+        if now < self._next_progress:
+            return
+        self._next_progress = now + every
+        t = self.k * self.options.dt_s
+        s = self.stats
+        state = "lockstep" if self.lockstep else "free run"
+        try:
+            print(f"autogyro-sitl: t = {t:.1f} s simulated, {t / (now - start):.1f}x real "
+                  f"time, {state}, {s.resends} resends, {s.lockstep_losses} lockstep losses",
+                  file=sys.stderr, flush=True)
+        except (BrokenPipeError, ValueError):  # the console has gone: carry on quietly
+            self.options = replace(self.options, progress_s=0.0)
 
     def _finish(self, start, *pacers) -> None:
         s = self.stats
@@ -211,7 +256,11 @@ class Sitl:
     def _sensor_packets(self, time_usec: int, frame) -> list[bytes]:
         mav = self.hil.mav
         values = hil_sensor_values(frame, self.sensor_state)
-        packets = [hil_sensor(mav, time_usec, values, frame.fields_updated).pack(mav)]
+        packets = []
+        beat = self.truth.t_s + 1e-9 >= self._next_hil_heartbeat
+        if beat and self.trim_brakes_nm is not None:  # before the sensors: control starts there
+            packets.extend(m.pack(mav) for m in trim_brakes(mav, time_usec, self.trim_brakes_nm))
+        packets.append(hil_sensor(mav, time_usec, values, frame.fields_updated).pack(mav))
         if frame.gps is not None:
             packets.append(hil_gps(mav, time_usec, frame.gps).pack(mav))
         t = self.truth.t_s
@@ -223,7 +272,7 @@ class Sitl:
             self._next_instruments = t + 1.0 / INSTRUMENTS_HZ
             packets.extend(m.pack(mav) for m in instruments(
                 mav, time_usec, self.truth.rotor_speeds_rad_s, self.truth.tether_tension_n))
-        if t + 1e-9 >= self._next_hil_heartbeat:
+        if beat:
             self._next_hil_heartbeat = t + 1.0
             packets.append(self._heartbeat().pack(mav))
         return packets
@@ -292,8 +341,10 @@ class Sitl:
             ready = select.select(socks, [], [], 0.0)[0]
         if not ready:
             ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - SPIN_S))
-        if self.truth_link.sock in ready:
-            self.stream.handle(self.truth_link.receive())  # SIM_*: the wind field reads them
+        if self.truth_link.sock in ready:  # SIM_*: the wind field reads them
+            for name in self.stream.handle(self.truth_link.receive()):
+                if self.fc_address is not None:  # the flight controller relays them
+                    self.hil_params.send_value(name, self.fc_address)
         if self.hil.sock not in ready:
             return None
         answer = None
@@ -302,6 +353,11 @@ class Sitl:
                 self.stats.foreign_frames += 1  # one flight controller at a time (see run())
                 continue
             kind = msg.get_type()
+            if kind in PARAMETER_MESSAGES:
+                name = self.hil_params.handle(msg, address)
+                if name is not None:
+                    self.stream.announce(name)  # changed through the flight controller
+                continue
             if kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
                 self.fc_address = address
             elif kind == "HIL_ACTUATOR_CONTROLS":

@@ -1,14 +1,17 @@
 """The SITL's own MAVLink stream: ground truth out, SIM_* parameters in.
 
 Out, to the logger / scenario runner (and to whoever has talked to this port): HEARTBEAT 1 Hz;
-ATTITUDE and LOCAL_POSITION_NED in MAVLink's convention (docs/model.md, MAVLink frames); GLOBAL_POSITION_INT;
+ATTITUDE and LOCAL_POSITION_NED in MAVLink's convention (docs/model.md, MAVLink frames);
+GLOBAL_POSITION_INT;
 NAMED_VALUE_FLOAT for rotor speeds, thrusts, torques, mu, powers, brakes and tether tension.
 In: the parameter protocol for the environment, so a scenario or a person can change it mid-run:
     SIM_WIND_SPD  wind speed, m/s (0..60)
     SIM_WIND_DIR  direction the wind comes FROM, deg clockwise from north (meteorological;
                   0 = from the north, which is the model's wind along +X since north = -X)
 Out-of-range or non-finite PARAM_SETs are answered with the unchanged value, unknown names not
-at all (mavlink_io.parameters serves the protocol).
+at all (mavlink_io.parameters serves the protocol). The same table is served on the HIL link,
+where the flight controller relays it into the vehicle's parameter list; a change made on
+either side is announced on the other (PARAM_VALUE).
 """
 
 from __future__ import annotations
@@ -61,12 +64,12 @@ class TruthStream:
     """Publishes truth at its rates; answers the parameter protocol for SIM_* parameters."""
 
     def __init__(self, endpoint: MavlinkEndpoint, wind_speed: float, wind_direction_deg: float,
-                 rates: StreamRates = StreamRates(), home=HOME):
+                 rates: StreamRates = StreamRates(), home=HOME, system_id: int | None = None):
         self.endpoint = endpoint
         self.rates = rates
         self.home = home
         self.parameters = SimParameters(wind_speed, wind_direction_deg)
-        self.server = ParameterServer(endpoint, self.parameters)
+        self.server = ParameterServer(endpoint, self.parameters, system_id=system_id)
         self.listeners: set = set()
         self._next = {"attitude": 0.0, "position": 0.0, "values": 0.0, "heartbeat": 0.0}
 
@@ -86,6 +89,12 @@ class TruthStream:
     def send(self, msg) -> None:
         """Sends one message (e.g. a STATUSTEXT) to every listener now."""
         self._send_bytes(msg.pack(self.endpoint.mav))
+
+    def announce(self, name: str) -> None:
+        """A SIM_* parameter's PARAM_VALUE to every listener (it changed elsewhere)."""
+        targets = set(self.listeners) | ({self.endpoint.remote} if self.endpoint.remote else set())
+        for address in targets:
+            self.server.send_value(name, address)
 
     def _send_bytes(self, buf: bytes) -> None:
         targets = set(self.listeners)

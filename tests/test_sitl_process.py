@@ -197,10 +197,10 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     assert sum("clamped" in t for t in texts) == 1  # reported once, not per message
 
 
-def test_instance_offsets_every_default_port():
+def test_instance_moves_its_own_default_ports_by_n():
     from mavlink_io.identity import HIL_PORT, TRUTH_PORT, instance_port
 
-    assert instance_port(HIL_PORT, 3) == 4590 and instance_port(TRUTH_PORT, 3) == 14590
+    assert instance_port(HIL_PORT, 3) == 4563 and instance_port(TRUTH_PORT, 3) == 14563
     assert instance_port(HIL_PORT, 3, explicit=5000) == 5000  # an explicit port is exact
 
 
