@@ -122,6 +122,7 @@ class NavigationEkf:
         self.params = params
         self.kf = ExtendedKalmanFilter(dim_x=N_STATES, dim_z=3)
         self.initialised = False
+        self.rates_frd = np.zeros(3)  # body rates: the last gyro sample minus the bias estimate
         self.last_innovation: dict[str, np.ndarray] = {}
         self.last_innovation_cov: dict[str, np.ndarray] = {}
 
@@ -149,6 +150,7 @@ class NavigationEkf:
         x = self.kf.x
         roll, pitch = x[0], x[1]
         w = np.asarray(gyro_frd, dtype=float) - x[BIAS]
+        self.rates_frd = w
         f = np.asarray(accel_frd, dtype=float) - x[ACCEL_BIAS]
         rates_matrix = _euler_rate_matrix(roll, pitch)
         rot_t = rotation_frd_from_ned(*x[ATTITUDE]).T

@@ -1,23 +1,29 @@
 """The flight controller's MAVLink face for ground stations.
 
-Identity: system 1, component 1, MAV_TYPE_KITE (there is no autogyro type),
-MAV_AUTOPILOT_GENERIC; HEARTBEAT's custom_mode is the active mode's (modes/: attitude mode is
-main mode 6, offboard, in PX4's layout, since the reference comes from outside). Sent to UDP
-14550 and 14540 (+10 x instance) and to every station that sends HEARTBEATs (at most 8), at
-wall-clock rates (telemetry is for people and stations, whatever the simulation speed), each
-changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz, ATTITUDE 50 Hz (the
-estimate), ATTITUDE_TARGET 10 Hz (the active reference), GLOBAL_POSITION_INT,
-LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT (rotor speeds, tether tension, torques,
-regenerated power) 5 Hz, GPS_RAW_INT and EXTENDED_SYS_STATE 1 Hz; HOME_POSITION and
-AUTOPILOT_VERSION on request (REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES).
+Identity: system 1 + instance (or --sysid), component 1, MAV_TYPE_KITE (there is no autogyro
+type), MAV_AUTOPILOT_GENERIC; HEARTBEAT's custom_mode is the active mode's (modes/: attitude
+mode is main mode 6, offboard, in PX4's layout, since the reference comes from outside); the
+modes' names and their selection by the standard-modes protocol are in mode_protocol.py. Sent
+to the shared station port 14550 and to 14540 + instance and to every station that sends
+HEARTBEATs (at most 8), at wall-clock rates (telemetry is for people and stations, whatever
+the simulation speed), each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz
+(the GEOFENCE bit healthy: no fence, none breached), ATTITUDE 50 Hz (the estimate; body rates
+are the gyro minus the EKF's bias), ATTITUDE_TARGET 10 Hz (the active reference),
+GLOBAL_POSITION_INT, LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT (rotor speeds, tether
+tension, torques, regenerated power) 5 Hz, GPS_RAW_INT and EXTENDED_SYS_STATE 1 Hz;
+HOME_POSITION, AUTOPILOT_VERSION, AVAILABLE_MODES and CURRENT_MODE on request
+(REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES). Only messages for this system (or for all,
+0) are taken: vehicles sharing a station port are told apart by system id.
 In: SET_ATTITUDE_TARGET sets the target (beta_r, xi_r, chi_r) through the MAVLink frame map
 (pitch = beta, roll = -xi, yaw = -chi; docs/model.md), honouring type_mask bit 7 (ignore
 attitude); a zero quaternion or a reference outside the limits is refused with a STATUSTEXT.
 COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES,
-SET_MESSAGE_INTERVAL, DO_SET_MODE (accepted; param2 naming a registered mode's custom_mode
-selects it), ARM/DISARM and PREFLIGHT_STORAGE (param1 = 1 saves the parameters when a file is
-configured) are acknowledged; other commands get MAV_RESULT_UNSUPPORTED. The parameter protocol
-(mavlink_io.parameters, the table in parameters.py); MISSION_REQUEST_LIST -> MISSION_COUNT 0;
+SET_MESSAGE_INTERVAL, DO_SET_MODE and DO_SET_STANDARD_MODE (a registered mode is ACCEPTED and
+selected, anything else DENIED), ARM/DISARM and PREFLIGHT_STORAGE (param1 = 1 saves the
+parameters when a file is configured) are acknowledged; other commands get
+MAV_RESULT_UNSUPPORTED. The parameter protocol (mavlink_io.parameters, the table in
+parameters.py, the SITL's SIM_* relayed by sim_relay.py); an applied change is announced to
+every other station (PARAM_VALUE), as ArduPilot does; MISSION_REQUEST_LIST -> MISSION_COUNT 0;
 PING and TIMESYNC answered; FILE_TRANSFER_PROTOCOL refused with a NAK. A station silent for
 GCS_TIMEOUT_S is reported lost (the reference is held) and regained when heard again.
 """
@@ -30,13 +36,14 @@ import time
 import numpy as np
 
 from mavlink_io import conventions, signing
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink, saturate_int16
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text, saturate_int16
 from mavlink_io.hil import RAD_S_TO_RPM
-from mavlink_io.identity import FC_COMPONENT_ID, ROTOR_RPM_NAMES, SYSTEM_ID, TETHER_TENSION_NAME
+from mavlink_io.identity import FC_COMPONENT_ID, ROTOR_RPM_NAMES, TETHER_TENSION_NAME
 from mavlink_io.parameters import ParameterServer
 
-from .modes import BY_CUSTOM_MODE
+from . import mode_protocol
 from .parameters import REFERENCE_LIMITS_DEG, ParameterTable
+from .sim_relay import SimRelay
 
 IGNORE_ATTITUDE = mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # type_mask bit 7
 FTP_NAK, FTP_ERROR_UNKNOWN_COMMAND = 129, 7
@@ -57,13 +64,17 @@ DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: 0.0, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: 0.0,
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 5.0,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0, mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
+    mode_protocol.MSG_ID_CURRENT_MODE: 0.0,
 }
+NO_FENCE_BREACHED = mavlink.MAV_SYS_STATUS_GEOFENCE  # health bit: MAVProxy reads it as "no breach"
 
 
 class GroundStationFace:
-    def __init__(self, fc, options):
+    def __init__(self, fc, options, relay: SimRelay | None = None):
         self.fc = fc
-        self.link = MavlinkEndpoint(bind_host=options.host, system_id=SYSTEM_ID,
+        self.system_id = options.system_id
+        self.relay = relay
+        self.link = MavlinkEndpoint(bind_host=options.host, system_id=self.system_id,
                                     component_id=FC_COMPONENT_ID)
         if options.signing_key is not None:
             signing.enable(self.link.mav, options.signing_key)
@@ -73,7 +84,8 @@ class GroundStationFace:
         self.home = options.home
         self.boot_ms = 0
         self.params = ParameterTable(fc)
-        self.param_server = ParameterServer(self.link, self.params, FC_COMPONENT_ID)
+        self.param_server = ParameterServer(self.link, self.params, FC_COMPONENT_ID,
+                                            self.system_id)
         self.param_file = options.param_file
         self.gcs_timeout_s = options.gcs_timeout_s
         self.reference_limits_deg = dict(REFERENCE_LIMITS_DEG)
@@ -82,10 +94,14 @@ class GroundStationFace:
         self._text_second, self._texts_this_second = -1, 0
         self.dropped_statustexts = 0
 
-    def _send(self, msg) -> None:
-        buf = msg.pack(self.link.mav)
+    def _send(self, msg, exclude=None) -> None:
+        buf = self.link.pack(msg)
         for address in self.targets:
-            self.link.send_bytes(buf, address)
+            if address != exclude:
+                self.link.send_bytes(buf, address)
+
+    def _for_us(self, msg) -> bool:
+        return msg.target_system in (0, self.system_id)
 
     def service(self, sim_time_s: float) -> None:
         """Answers what arrived and sends what is due (wall-clock rates)."""
@@ -157,8 +173,10 @@ class GroundStationFace:
                                               0.0, 0.0, 0.0, 0.0)
         if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
             sensors = SENSORS_PRESENT
-            return mav.sys_status_encode(sensors, sensors, sensors, 0, 0, -1, -1, 0, 0, 0, 0, 0,
-                                         0)
+            return mav.sys_status_encode(sensors, sensors, sensors | NO_FENCE_BREACHED, 0, 0, -1,
+                                         -1, 0, 0, 0, 0, 0, 0)
+        if msg_id == mode_protocol.MSG_ID_CURRENT_MODE:
+            return mode_protocol.current_mode(fc.autopilot.mode)
         if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
             lat, lon, alt = self.home
             return mav.home_position_encode(int(lat * 1e7), int(lon * 1e7), int(alt * 1000),
@@ -179,7 +197,8 @@ class GroundStationFace:
             return None
         roll, pitch, yaw = fc.ekf.euler
         if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE:
-            return mav.attitude_encode(boot_ms, roll, pitch, yaw, 0.0, 0.0, 0.0)
+            p, q, r = (float(w) for w in fc.ekf.rates_frd)
+            return mav.attitude_encode(boot_ms, roll, pitch, yaw, p, q, r)
         n, e, d = fc.ekf.position_ned
         vn, ve, vd = fc.ekf.velocity_ned
         if msg_id == mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
@@ -216,8 +235,8 @@ class GroundStationFace:
         elif kind == "FILE_TRANSFER_PROTOCOL":
             self._ftp_nak(msg, address)
         elif kind.startswith("PARAM_"):
-            self.param_server.handle(msg, address)
-        elif kind == "MISSION_REQUEST_LIST":
+            self._parameter(msg, address)
+        elif kind == "MISSION_REQUEST_LIST" and self._for_us(msg):
             self.link.send(mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(),
                                                     0, getattr(msg, "mission_type", 0)), address)
         elif kind == "PING" and msg.target_system == 0:
@@ -226,6 +245,34 @@ class GroundStationFace:
         elif kind == "TIMESYNC" and msg.tc1 == 0:
             now_ns = time.monotonic_ns()
             self.link.send(mav.timesync_encode(now_ns, msg.ts1), address)
+
+    def _parameter(self, msg, address) -> None:
+        relay = self.relay
+        if (msg.get_type() == "PARAM_SET" and relay is not None and self._for_us(msg)
+                and mavlink_text(msg.param_id) in self.params.relayed_names
+                and msg.target_component in (0, FC_COMPONENT_ID)):
+            relay.set(mavlink_text(msg.param_id), msg.param_value, address)
+            return
+        changed = self.param_server.handle(msg, address)
+        if changed is not None:
+            self.announce_parameter(changed, exclude=address)
+
+    def announce_parameter(self, name: str, exclude=None) -> None:
+        """A changed parameter's PARAM_VALUE to every station (but the one that changed it)."""
+        for address in self.targets:
+            if address != exclude:
+                self.param_server.send_value(name, address)
+
+    def relayed_value(self, name: str, changed: bool) -> None:
+        """The SITL's PARAM_VALUE for one of its parameters: the answer to the stations that
+        set it, and news for the others when it changed."""
+        if name not in self.params.relayed_names:
+            return
+        asked = self.relay.answered(name)
+        if asked is not None:
+            self.param_server.send_value(name, asked)
+        if changed:
+            self.announce_parameter(name, exclude=asked)
 
     def _ftp_nak(self, msg, address) -> None:
         """No file system here: every FTP request is refused, so stations fall back at once
@@ -241,7 +288,7 @@ class GroundStationFace:
             0, msg.get_srcSystem(), msg.get_srcComponent(), list(payload)), address)
 
     def _set_attitude_target(self, msg, address) -> None:
-        if msg.target_system not in (0, SYSTEM_ID) or msg.type_mask & IGNORE_ATTITUDE:
+        if not self._for_us(msg) or msg.type_mask & IGNORE_ATTITUDE:
             return
         q = np.asarray(msg.q, dtype=float)
         if not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-6:
@@ -256,12 +303,28 @@ class GroundStationFace:
                 return
         self.fc.autopilot.set_target([xi, beta, chi])
 
+    def _requested(self, param1: float, param2: float) -> list:
+        """The messages REQUEST_MESSAGE asks for (none: DENIED)."""
+        if not (math.isfinite(param1) and math.isfinite(param2)):
+            return []
+        if int(param1) == mode_protocol.MSG_ID_AVAILABLE_MODES:
+            return mode_protocol.available_modes(int(param2))
+        return self._messages(int(param1)) if int(param1) in self.rates else []
+
+    def _select_mode(self, mode) -> int:
+        if mode is None:
+            return mavlink.MAV_RESULT_DENIED
+        if mode is not self.fc.autopilot.mode:
+            self.fc.autopilot.set_mode(mode.name)
+            self.statustext(f"FC: mode {mode_protocol.wire_name(mode)}")
+        return mavlink.MAV_RESULT_ACCEPTED
+
     def _command(self, msg, address) -> None:
-        if msg.target_system not in (0, SYSTEM_ID):
+        if not self._for_us(msg):
             return
         result = mavlink.MAV_RESULT_UNSUPPORTED
         if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
-            replies = self._messages(int(msg.param1)) if int(msg.param1) in self.rates else []
+            replies = self._requested(msg.param1, msg.param2)
             result = mavlink.MAV_RESULT_ACCEPTED if replies else mavlink.MAV_RESULT_DENIED
             self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
             for reply in replies:
@@ -273,22 +336,28 @@ class GroundStationFace:
             self.link.send(self._build(mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION), address)
             return
         if msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
-            result = self._set_interval(int(msg.param1), msg.param2)
+            result = (self._set_interval(int(msg.param1), msg.param2)
+                      if math.isfinite(msg.param1) else mavlink.MAV_RESULT_DENIED)
         elif msg.command == mavlink.MAV_CMD_DO_SET_MODE:
-            mode = BY_CUSTOM_MODE.get(int(msg.param2))
-            if mode is not None:
-                self.fc.autopilot.set_mode(mode.name)
-            result = mavlink.MAV_RESULT_ACCEPTED
+            result = self._select_mode(mode_protocol.mode_for_set_mode(msg.param2, msg.param3))
+        elif msg.command == mavlink.MAV_CMD_DO_SET_STANDARD_MODE:
+            result = self._select_mode(mode_protocol.mode_for_standard(msg.param1))
         elif msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.fc.armed = msg.param1 >= 0.5
             result = mavlink.MAV_RESULT_ACCEPTED
         elif msg.command == mavlink.MAV_CMD_PREFLIGHT_STORAGE and round(msg.param1) == 1:
-            if self.param_file:
-                self.params.save(self.param_file)
-                result = mavlink.MAV_RESULT_ACCEPTED
-            else:
-                result = mavlink.MAV_RESULT_DENIED
+            result = self._save_parameters()
         self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
+
+    def _save_parameters(self) -> int:
+        if not self.param_file:
+            return mavlink.MAV_RESULT_DENIED
+        try:
+            self.params.save(self.param_file)
+        except OSError as err:
+            self.statustext(f"FC: parameters not saved: {err.strerror}")
+            return mavlink.MAV_RESULT_FAILED
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def _set_interval(self, msg_id: int, interval_us: float) -> int:
         if msg_id not in self.rates or not math.isfinite(interval_us):

@@ -5,13 +5,20 @@ Every mode's gains (their MAVLink names come with their fields, see attitude.gai
 rate, the limits on the reference a station may set, and the ground-station timeout are named
 REAL32 parameters. A PARAM_SET is checked against the parameter's range (and, for gains, the
 controller's own consistency check) and refused by answering with the unchanged value. The
-table can be saved to and loaded from a JSON file (MAV_CMD_PREFLIGHT_STORAGE).
+SITL's SIM_* parameters follow them in the list once the SITL has told them (sim_relay.py).
+
+The parameter file (--param-file, saved on MAV_CMD_PREFLIGHT_STORAGE) is TOML, one `NAME =
+value` a line, like every other file of the project; a file named *.json is JSON (the older
+format, still read and written). Loading refuses the whole file, with one line naming the
+parameter and its range, on an unknown name, a value out of range or a set the controller
+refuses (U_MIN_NM not below U_MAX_NM): a flight controller never flies half its settings.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import tomllib
 from pathlib import Path
 
 from .autopilot import CONTROL_RATE_RANGE_HZ
@@ -30,20 +37,78 @@ LIMITS = {**{name: (GAIN_FIELDS[f].metadata["min"], GAIN_FIELDS[f].metadata["max
           **{name: bounds for name, (bounds, _) in OTHER_PARAMS.items()}}
 
 
+class ParameterFileError(ValueError):
+    """A parameter file cannot be used; the message is one line naming what and why."""
+
+
+def _parse(path: Path, text: str) -> dict:
+    if path.suffix.lower() == ".json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise ParameterFileError(f"{path}: not valid JSON ({err})") from None
+    else:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ParameterFileError(f"{path}: not valid TOML ({err}); write one NAME = value "
+                                     f"a line") from None
+    if not isinstance(data, dict):
+        raise ParameterFileError(f"{path}: expected NAME = value pairs")
+    return data
+
+
+def read_parameter_file(path: str | Path) -> dict[str, float]:
+    """{NAME: value} from a TOML (or *.json) parameter file, each name known and each value in
+    its range; raises ParameterFileError."""
+    path = Path(path)
+    if path.is_dir():
+        raise ParameterFileError(f"{path}: is a directory, not a parameter file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ParameterFileError(f"{path}: cannot be read ({err})") from None
+    values = {}
+    for name, value in _parse(path, text).items():
+        if name not in LIMITS:
+            raise ParameterFileError(f"{path}: unknown parameter {name!r}; known: "
+                                     f"{', '.join(LIMITS)}")
+        low, high = LIMITS[name]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterFileError(f"{path}: {name} = {value!r}: expected a number in "
+                                     f"[{low:g}, {high:g}]")
+        if not (math.isfinite(value) and low <= value <= high):
+            raise ParameterFileError(f"{path}: {name} = {value!r} is out of range "
+                                     f"[{low:g}, {high:g}]")
+        values[name] = float(value)
+    return values
+
+
 class ParameterTable:
     """Reads and writes the flight controller's settings by MAVLink name; holds no state.
     fc: anything with `autopilot` (autopilot.Autopilot) and `face` (gcs_timeout_s,
-    reference_limits_deg)."""
+    reference_limits_deg, and `relay`, a sim_relay.SimRelay or None)."""
 
     def __init__(self, fc):
         self.fc = fc
 
     @property
-    def names(self) -> list[str]:
+    def own_names(self) -> list[str]:
         return [*GAIN_PARAMETERS, *OTHER_PARAMS]
+
+    @property
+    def relayed_names(self) -> list[str]:
+        relay = getattr(self.fc.face, "relay", None)
+        return relay.names if relay is not None else []
+
+    @property
+    def names(self) -> list[str]:
+        return [*self.own_names, *self.relayed_names]
 
     def get(self, name: str) -> float:
         fc = self.fc
+        if name in self.relayed_names:
+            return fc.face.relay.values[name]
         if name in GAIN_PARAMETERS:
             return fc.autopilot.gain(GAIN_PARAMETERS[name][1])
         if name == "CTRL_RATE_HZ":
@@ -77,9 +142,37 @@ class ParameterTable:
         return True
 
     def save(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps({n: self.get(n) for n in self.names}, indent=1) + "\n")
+        """The flight controller's own parameters (not the SITL's) as TOML, or JSON for a
+        *.json path."""
+        path = Path(path)
+        values = {n: self.get(n) for n in self.own_names}
+        if path.suffix.lower() == ".json":
+            text = json.dumps(values, indent=1) + "\n"
+        else:
+            text = "".join(f"{name} = {value!r}\n" for name, value in values.items())
+        path.write_text(text)
 
-    def load(self, path: str | Path) -> list[str]:
-        """Applies a saved table; returns the names it refused."""
-        data = json.loads(Path(path).read_text())
-        return [name for name, value in data.items() if not self.set(name, float(value))]
+    def apply(self, values: dict[str, float], where: str = "parameters") -> None:
+        """Applies every value or raises ParameterFileError naming the one refused. Values
+        that depend on each other (U_MIN_NM below U_MAX_NM) may come in any order."""
+        todo = dict(values)
+        while todo:
+            done = [name for name, value in todo.items() if self.set(name, value)]
+            if not done:
+                name, value = next(iter(todo.items()))
+                raise ParameterFileError(f"{where}: {name} = {value:g} refused: "
+                                         f"{_why_refused(name)}")
+            for name in done:
+                del todo[name]
+
+    def load(self, path: str | Path) -> None:
+        """Reads and applies a parameter file (raises ParameterFileError)."""
+        self.apply(read_parameter_file(path), str(path))
+
+
+def _why_refused(name: str) -> str:
+    if name in ("U_MIN_NM", "U_MAX_NM"):
+        return "U_MIN_NM must stay below U_MAX_NM"
+    if name.startswith("REF_"):
+        return f"REF_{name[4:-4]}_MIN must stay below REF_{name[4:-4]}_MAX"
+    return "the controller refused it"

@@ -4,7 +4,9 @@ HIL_ACTUATOR_CONTROLS out, and a MAVLink face for ground stations.
 The flight controller's clock is the last HIL_SENSOR time_usec (the SITL owns time). Control
 starts once the EKF has settled (attitude 1-sigma below 0.1 deg on every axis, or after
 SETTLE_LIMIT_S at the latest); until then the brakes hold their initial (trim) values, so the
-filter's start-up transient never reaches the vehicle.
+filter's start-up transient never reaches the vehicle. The initial brakes are --initial-brakes
+if given, else the trim's steady braking the SITL tells on the HIL link (TRIM_U1..TRIM_U4,
+before its first sensors); without either it warns and starts with the brakes released.
 
 Sensor loss (the documented safe state): with no HIL_SENSOR for sensor_timeout_s (wall) the
 flight controller says so by STATUSTEXT and, having nothing to answer, stops commanding; the
@@ -26,6 +28,7 @@ rate (100 Hz by default) on the estimate, holding its torques between updates.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass
 
@@ -34,8 +37,19 @@ import numpy as np
 from mavlink_io import conventions
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
 from mavlink_io.hil import encode_controls
-from mavlink_io.identity import (FC_COMPONENT_ID, GCS_PORTS, HIL_PORT, HOME, LOOPBACK,
-                                 ROTOR_RPM_NAMES, SPIN_S, SYSTEM_ID, TETHER_TENSION_NAME)
+from mavlink_io.identity import (
+    FC_COMPONENT_ID,
+    GCS_PORTS,
+    HIL_PORT,
+    HOME,
+    LOOPBACK,
+    ROTOR_RPM_NAMES,
+    SITL_COMPONENT_ID,
+    SPIN_S,
+    SYSTEM_ID,
+    TETHER_TENSION_NAME,
+    TRIM_BRAKE_NAMES,
+)
 from mavlink_io.sensors import BY_NAME, HIL_SENSOR_SPECS
 
 from .attitude import AttitudeGains
@@ -44,6 +58,7 @@ from .estimator import EstimatorParams, NavigationEkf
 from .gcs_face import GroundStationFace
 from .modes import Estimate
 from .sensor_health import SensorHealth
+from .sim_relay import SimRelay
 
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
@@ -65,6 +80,7 @@ class FcOptions:
     gcs_timeout_s: float = 5.0  # ground station silent this long (wall) = link lost
     signing_key: bytes | None = None  # MAVLink 2 signing on the ground-station link
     sensor_timeout_s: float = 0.5  # no HIL_SENSOR this long (wall) = sensors lost
+    system_id: int = SYSTEM_ID  # 1 + instance unless given
 
 
 CHECKED_FIELDS = tuple(f for spec in HIL_SENSOR_SPECS for f in spec.watched)
@@ -79,11 +95,14 @@ class FlightController:
                  estimator: EstimatorParams = EstimatorParams()):
         self.options, self.estimator_params = options, estimator
         self.hil = MavlinkEndpoint(remote=(options.host, options.sitl_port),
-                                   bind_host=options.host, system_id=SYSTEM_ID,
+                                   bind_host=options.host, system_id=options.system_id,
                                    component_id=FC_COMPONENT_ID)
         self.autopilot = Autopilot({"attitude": gains}, options.control_rate_hz,
                                    (0.0, math.radians(options.beta_ref_deg), 0.0))
-        self.face = GroundStationFace(self, options)
+        self.relay = SimRelay(self.hil)
+        self.face = GroundStationFace(self, options, self.relay)
+        self.trim_brakes_nm: list[float | None] = [None] * 4  # as the SITL tells them
+        self.warnings: list[str] = []  # said once each, on stderr and by STATUSTEXT
         self.armed = options.armed
         self.gps_report = None  # the last HIL_GPS, for GPS_RAW_INT
         self.rotor_rpm: list[float] | None = None  # the generators' tachometers, rpm
@@ -111,11 +130,39 @@ class FlightController:
         self._last_control_wall: float | None = None
 
     def _initial_brakes(self) -> np.ndarray | None:
+        """--initial-brakes, else the SITL's trim once it has told all four, else None."""
         brakes = self.options.initial_brakes_nm
         if brakes is None:
-            return None
+            trim = self.trim_brakes_nm
+            return None if None in trim else np.array(trim)
         u1, u_lateral = brakes
         return np.array([u1, 0.0, u_lateral, u_lateral])
+
+    def _trim_brake(self, name: str, value: float) -> None:
+        """TRIM_Ui from the SITL: once all four are known, the integrators start there."""
+        index = TRIM_BRAKE_NAMES.index(name)
+        known = None not in self.trim_brakes_nm
+        self.trim_brakes_nm[index] = value
+        if known or None in self.trim_brakes_nm:
+            return
+        if self.options.initial_brakes_nm is None:
+            if not self.controlling:
+                self.autopilot.reset(self._initial_brakes())
+        elif np.max(np.abs(self._initial_brakes() - self.trim_brakes_nm)) > 0.005:
+            self.warn("--initial-brakes differ from the SITL's trim "
+                      f"({', '.join(f'{u:.3f}' for u in self.trim_brakes_nm)} Nm)",
+                      "FC: --initial-brakes differ from the trim")
+
+    def warn(self, text: str, statustext: str) -> None:
+        """Once: on stderr, and to the stations as a STATUSTEXT (at most 50 characters)."""
+        if text in self.warnings:
+            return
+        self.warnings.append(text)
+        try:
+            print(f"autogyro-fc: warning: {text}", file=sys.stderr, flush=True)
+        except (BrokenPipeError, ValueError):
+            pass
+        self.face.statustext(statustext)
 
     @property
     def u(self) -> np.ndarray:
@@ -140,20 +187,28 @@ class FlightController:
                 if address != self.hil.remote:
                     self.foreign_hil_frames += 1  # only the SITL speaks on the HIL link
                     continue
-                kind = msg.get_type()
-                if kind == "HIL_SENSOR":
+                if msg.get_type() == "HIL_SENSOR":
                     last_sensor_wall = time.monotonic()
-                    self.on_sensor(msg)
-                elif kind == "HIL_GPS":
-                    self.last_gps = self.gps_report = msg
-                elif kind == "NAMED_VALUE_FLOAT":
-                    self._instrument(mavlink_text(msg.name), float(msg.value))
-                elif kind == "STATUSTEXT":
-                    self.face.forward_statustext(msg)
+                self._on_hil(msg)
+            if last_sensor_wall is not None:
+                self.relay.service()  # the SITL is there: learn its SIM_* parameters
             self.face.service(self.sim_time_s)
             self._watch_sensors(last_sensor_wall)
             if self._done(last_sensor_wall):
                 break
+
+    def _on_hil(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "HIL_SENSOR":
+            self.on_sensor(msg)
+        elif kind == "HIL_GPS":
+            self.last_gps = self.gps_report = msg
+        elif kind == "NAMED_VALUE_FLOAT":
+            self._instrument(mavlink_text(msg.name), float(msg.value))
+        elif kind == "STATUSTEXT":
+            self.face.forward_statustext(msg)
+        elif kind == "PARAM_VALUE" and msg.get_srcComponent() == SITL_COMPONENT_ID:
+            self.face.relayed_value(*self.relay.on_value(msg))
 
     def _watch_sensors(self, last_sensor_wall) -> None:
         if last_sensor_wall is None or self.sensors_lost:
@@ -166,7 +221,10 @@ class FlightController:
                                  f"not commanding")
 
     def _instrument(self, name: str, value: float) -> None:
-        if name == TETHER_TENSION_NAME:
+        if name in TRIM_BRAKE_NAMES:
+            if math.isfinite(value) and -1.0 <= value <= 0.0:
+                self._trim_brake(name, value)
+        elif name == TETHER_TENSION_NAME:
             self.tether_tension_n = value
         elif name in ROTOR_RPM_NAMES:
             rpm = self.rotor_rpm or [0.0] * 4
@@ -190,6 +248,10 @@ class FlightController:
         if t == self.time_usec and self.reply is not None:
             self.hil.send(self.reply)  # a resend: same question, same answer
             return
+        if self.time_usec is None and self._initial_brakes() is None:
+            self.warn("no trim brakes (the SITL told none and no --initial-brakes was given): "
+                      "the integrators start released, expect a transient",
+                      "FC: no trim brakes, starting released")
         if self.sensors_lost:
             self.sensors_lost = False
             self.face.statustext(f"FC: sensors back at t = {t * 1e-6:.1f} s")

@@ -11,7 +11,7 @@ import pytest
 
 from mavlink_io import conventions
 from mavlink_io.endpoint import MavlinkEndpoint
-from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
 
 def _wait_for(link, kind, seconds, predicate=lambda m: True):
@@ -27,9 +27,8 @@ def _wait_for(link, kind, seconds, predicate=lambda m: True):
 def chain(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("chain")
     hil, truth = free_ports(2)
-    instance = free_instance()
-    gcs = MavlinkEndpoint(bind_port=14540 + 10 * instance, system_id=255, component_id=190)
-    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
+    gcs = MavlinkEndpoint(system_id=255, component_id=190)
+    fc = start_fc(hil, "--gcs-port", str(gcs.port), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(tmp / "fc.json"))
     sitl = start_sitl(hil, truth, "--speed", "4", "--duration", "60", "--stats",
                       str(tmp / "sitl.json"))

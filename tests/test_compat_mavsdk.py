@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK 4.x is not installed")
 
@@ -41,15 +41,14 @@ async def _session(port: int) -> dict:
 @pytest.fixture(scope="module")
 def session(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("mavsdk")
-    hil, truth = free_ports(2)
-    instance = free_instance()
-    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
-                  "--idle-exit", "3", "--stats", str(tmp / "fc.json"))
+    hil, truth, station = free_ports(3)
+    fc = start_fc(hil, "--gcs-port", str(station), "--idle-exit", "3", "--stats",
+                  str(tmp / "fc.json"))
     sitl = start_sitl(hil, truth, "--speed", "1", "--duration", "25")
     try:
-        result = asyncio.run(asyncio.wait_for(_session(14540 + 10 * instance), 60))
+        result = asyncio.run(asyncio.wait_for(_session(station), 90))
     finally:
-        finish(sitl, timeout=120)
+        finish(sitl, timeout=240)
         finish(fc, timeout=60)
     result["fc"] = json.loads((tmp / "fc.json").read_text())
     return result

@@ -5,7 +5,7 @@ import json
 import time
 
 from mavlink_io.endpoint import MavlinkEndpoint
-from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
 FLOOD_S = 6.0
 SETTLE_S = 15.0  # the estimator settles in about 10 s
@@ -13,12 +13,11 @@ SETTLE_S = 15.0  # the estimator settles in about 10 s
 
 def test_control_period_p99_under_a_flood(tmp_path):
     hil, truth = free_ports(2)
-    instance = free_instance()
     stats = tmp_path / "fc.json"
-    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
+    gcs = MavlinkEndpoint(system_id=255, component_id=190)
+    fc = start_fc(hil, "--gcs-port", str(gcs.port), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(stats))
     sitl = start_sitl(hil, truth, "--speed", "1", "--duration", str(SETTLE_S + FLOOD_S + 2))
-    gcs = MavlinkEndpoint(bind_port=14550 + 10 * instance, system_id=255, component_id=190)
     address, end = None, time.monotonic() + SETTLE_S + 10
     while time.monotonic() < end:  # flood once the control loop runs (the EKF has settled)
         for m, a, _ in gcs.receive(0.1):

@@ -5,7 +5,8 @@ from types import SimpleNamespace
 import pytest
 
 from flight_controller.autopilot import Autopilot
-from flight_controller.parameters import REFERENCE_LIMITS_DEG, ParameterTable
+from flight_controller.parameters import (REFERENCE_LIMITS_DEG, ParameterFileError,
+                                          ParameterTable)
 
 
 def _fc():
@@ -46,9 +47,38 @@ def test_out_of_range_nan_unknown_and_inconsistent_are_refused(table):
     assert table.set("KI_CHI", 3.5) and table.fc.autopilot.attitude_gains.ki_chi == 3.5
 
 
-def test_save_and_load_round_trip(table, tmp_path):
+@pytest.mark.parametrize("name", ["params.toml", "params.json"])
+def test_save_and_load_round_trip(table, tmp_path, name):
     table.set("KP_XI", 80.0)
-    path = tmp_path / "params.json"
+    path = tmp_path / name
     table.save(path)
+    assert path.read_text().startswith("{" if name.endswith(".json") else "KP_BETA = 100.0\n")
     fresh = ParameterTable(_fc())
-    assert fresh.load(path) == [] and fresh.get("KP_XI") == 80.0
+    fresh.load(path)
+    assert fresh.get("KP_XI") == 80.0
+
+
+def test_a_toml_file_with_dependent_values_in_any_order(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text("U_MAX_NM = -1.5\nU_MIN_NM = -2\nKP_BETA = 90\n")
+    table = ParameterTable(_fc())
+    table.load(path)
+    assert (table.get("U_MIN_NM"), table.get("U_MAX_NM"), table.get("KP_BETA")) == \
+        (-2.0, -1.5, 90.0)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("KP_BETA = -5\n", "KP_BETA = -5 is out of range [0, 1e+06]"),
+    ("KP_BETA = 'high'\n", "KP_BETA = 'high': expected a number in [0, 1e+06]"),
+    ("KP_BETTA = 5\n", "unknown parameter 'KP_BETTA'; known: KP_BETA"),
+    ("KP_BETA: 5\n", "not valid TOML"),
+    ("U_MIN_NM = 0\n", "U_MIN_NM = 0 refused: U_MIN_NM must stay below U_MAX_NM"),
+])
+def test_a_bad_file_is_refused_whole_with_one_line(tmp_path, text, message):
+    path = tmp_path / "p.toml"
+    path.write_text("KP_XI = 50\n" + text)
+    table = ParameterTable(_fc())
+    with pytest.raises(ParameterFileError) as err:
+        table.load(path)
+    assert message in str(err.value) and "\n" not in str(err.value)
+    assert table.get("KP_XI") == 100.0 or "refused" in message  # read fails before applying
