@@ -19,12 +19,40 @@ def _pyplot():
     return plt
 
 
+INSET_LEFT, INSET_WIDTH, INSET_HEIGHT = 0.55, 0.42, 0.34  # axes fractions, lower or upper right
+INSET_MARGIN = 0.1  # room for the inset's title and a gap to the curves
+
+
+def _inset_bounds(ax, t, curves) -> list[float]:
+    """Where the zoom goes, in axes fractions: the lower or the upper right, whichever band no
+    curve crosses over the inset's width; if both are taken, the y-axis is widened so the curves
+    sit above the inset."""
+    x0, x1 = ax.get_xlim()
+    right = t >= x0 + INSET_LEFT * (x1 - x0)
+    y0, y1 = ax.get_ylim()
+    shown = np.concatenate([v[right] for v, _ in curves]) if right.any() else np.array([y0])
+    low, high = (float(np.nanmin(shown)) - y0) / (y1 - y0), (float(np.nanmax(shown)) - y0) / (
+        y1 - y0)
+    band = INSET_HEIGHT + INSET_MARGIN
+    lower = [INSET_LEFT, 0.04, INSET_WIDTH, INSET_HEIGHT]
+    if low >= band:
+        return lower
+    if high <= 1.0 - band:
+        return [INSET_LEFT, 1.0 - band, INSET_WIDTH, INSET_HEIGHT]
+    every = np.concatenate([v for v, _ in curves])
+    lo, hi = float(np.nanmin(every)), float(np.nanmax(every))
+    span = max(hi - lo, 1e-9) / (1.0 - band - 0.05)
+    ax.set_ylim(hi + 0.05 * span - span, hi + 0.05 * span)
+    return lower
+
+
 def _zoom(ax, t, curves, window):
-    """An inset showing the last `window` of the curves, where small differences show."""
+    """An inset showing the last `window` of the curves, where small differences show, placed
+    where it hides none of them."""
     mask = t >= t[-1] - window
     if mask.sum() < 2:
         return
-    inset = ax.inset_axes([0.55, 0.12, 0.42, 0.4])
+    inset = ax.inset_axes(_inset_bounds(ax, t, curves))
     lo, hi = np.inf, -np.inf
     for values, kwargs in curves:
         inset.plot(t[mask], values[mask], **kwargs)
