@@ -8,7 +8,8 @@ to the shared station port 14550 and to 14540 + instance and to every station th
 HEARTBEATs (at most 8), at wall-clock rates (telemetry is for people and stations, whatever
 the simulation speed), each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz
 (the GEOFENCE bit healthy: no fence, none breached), ATTITUDE 50 Hz (the estimate; body rates
-are the gyro minus the EKF's bias), ATTITUDE_TARGET 10 Hz (the active reference),
+are the gyro minus the EKF's bias), ATTITUDE_TARGET 10 Hz and at once on a new target (the
+active reference),
 GLOBAL_POSITION_INT, LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT (rotor speeds, tether
 tension, torques, regenerated power) 5 Hz, GPS_RAW_INT and EXTENDED_SYS_STATE 1 Hz;
 HOME_POSITION, AUTOPILOT_VERSION, AVAILABLE_MODES and CURRENT_MODE on request
@@ -301,7 +302,10 @@ class GroundStationFace:
             if not low <= value <= high:
                 self.statustext(f"FC: {name}_r {value:.1f} deg outside [{low:g}, {high:g}]")
                 return
+        changed = list(self.fc.autopilot.target_rad) != [xi, beta, chi]
         self.fc.autopilot.set_target([xi, beta, chi])
+        if changed:  # reported at once (logs time it by this), not only at the 10 Hz rate
+            self._send(self._build(mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET))
 
     def _requested(self, param1: float, param2: float) -> list:
         """The messages REQUEST_MESSAGE asks for (none: DENIED)."""

@@ -15,7 +15,7 @@ import json
 import platform
 import subprocess
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import metadata as importlib_metadata
 from pathlib import Path
 from typing import Callable
@@ -35,6 +35,8 @@ from .toml_out import toml_text
 
 STALL_S = 30.0  # wall seconds without simulated time advancing that end the run
 ESTIMATE_RATE_HZ = 100.0
+REFERENCE_RATE_HZ = 50.0  # ATTITUDE_TARGET: the active reference the series and checks use
+INTERRUPTED = "interrupted"  # the failure of a run ended by Ctrl-C
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,7 @@ class ChainResult:
     fc_stats: dict
     station_resends: int
     statustexts: list
+    station_events: list = field(default_factory=list)  # what other stations changed
 
 
 def git_revision(root: Path) -> str:
@@ -132,7 +135,7 @@ def run_chain(scenario: Scenario, out: Path, speed: str = "max",
     except processes.ProcessError as err:
         failure = str(err)
     except KeyboardInterrupt:
-        failure = "interrupted"
+        failure = INTERRUPTED
     finally:
         codes = {c.name: c.stop() for c in children}  # SITL first: it ends the lockstep
         log.close()
@@ -144,7 +147,7 @@ def run_chain(scenario: Scenario, out: Path, speed: str = "max",
             failure = f"{name} exited with code {code}"
     return ChainResult(log.path, failure, station.t_s, wall, _stats(out / "sitl_stats.json"),
                        _stats(out / "fc_stats.json"), station.counters.resends,
-                       station.counters.statustexts)
+                       station.counters.statustexts, station.counters.station_events)
 
 
 def _stats(path: Path) -> dict:
@@ -163,7 +166,8 @@ def _fly(station: ScriptedStation, scenario: Scenario, sitl, fc, progress) -> st
             station.heartbeat()
             next_beat = now + 1.0
         if not rates_requested and station.fc_address is not None:
-            station.request_rates({mavlink.MAVLINK_MSG_ID_ATTITUDE: ESTIMATE_RATE_HZ})
+            station.request_rates({mavlink.MAVLINK_MSG_ID_ATTITUDE: ESTIMATE_RATE_HZ,
+                                   mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: REFERENCE_RATE_HZ})
             station.apply({}, 0.0)  # the initial reference, as the offline runner has it
             rates_requested = True
         t = station.t_s

@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from gcs_tools.errors import UsageError
+from gcs_tools.flight_log import LogError
+from gcs_tools.scenario import ScenarioError
 from sitl import __version__
 from sitl.model.model import DivergenceError
 from sitl.model.params import ParameterError
 from sitl.model.trim import TrimError
-from gcs_tools.scenario import ScenarioError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ParameterError, DivergenceError, ScenarioError, TrimError) as err:
+    except (ParameterError, DivergenceError, ScenarioError, TrimError, UsageError,
+            LogError) as err:
         print(f"autogyro {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

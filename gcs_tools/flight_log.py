@@ -23,7 +23,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, Writer
+from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
 PROFILE = "autogyro-sitl"
 FLUSH_WALL_S = 1.0
@@ -139,10 +139,28 @@ class LogError(ValueError):
     """A log file cannot be read; the message says what to do."""
 
 
-def log_info(path: str | Path) -> LogInfo:
+def check_log_file(path: str | Path) -> Path:
+    """path, if it is a file that starts as an MCAP file does; else LogError saying why."""
     path = Path(path)
-    if not path.exists():
-        raise LogError(f"{path}: no such file")
+    if path.is_dir():
+        logs = sorted(p.name for p in path.glob("*.mcap"))
+        hint = f" (in it: {', '.join(logs[:3])})" if logs else " (a run's log is DIR/NAME.mcap)"
+        raise LogError(f"{path} is a directory, not a log file{hint}")
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(len(MCAP0_MAGIC))
+    except FileNotFoundError:
+        raise LogError(f"{path}: no such file") from None
+    except OSError as err:
+        raise LogError(f"{path}: cannot read it ({err.strerror})") from None
+    if magic != MCAP0_MAGIC:
+        raise LogError(f"{path} is not an MCAP file (an MCAP log starts with the bytes "
+                       f"\\x89MCAP0)")
+    return path
+
+
+def log_info(path: str | Path) -> LogInfo:
+    path = check_log_file(path)
     with open(path, "rb") as f:
         reader = make_reader(f)
         try:
@@ -170,7 +188,7 @@ def log_info(path: str | Path) -> LogInfo:
 def read_records(path: str | Path, topics: set[str]) -> dict[str, list[dict]]:
     """The JSON messages of the given topics, in log order."""
     out: dict[str, list[dict]] = {t: [] for t in topics}
-    with open(path, "rb") as f:
+    with open(check_log_file(path), "rb") as f:
         for _, channel, message in make_reader(f).iter_messages(topics=list(topics)):
             out[channel.topic].append(json.loads(message.data))
     return out
@@ -186,7 +204,7 @@ class Recovery:
 
 def recover(source: str | Path, target: str | Path | None = None) -> Recovery:
     """Copies every complete record of a damaged or unfinished log into a valid MCAP file."""
-    source = Path(source)
+    source = check_log_file(source)
     if target is None:
         name = source.name.removesuffix(".part").removesuffix(".mcap")
         target = source.with_name(name + ".recovered.mcap")

@@ -9,6 +9,18 @@ key becomes which command):
                              map of docs/model.md), resent until its ATTITUDE_TARGET echo agrees
     Parameter                PARAM_SET to the flight controller or to the SITL's truth port,
                              resent until its PARAM_VALUE echo agrees
+
+What the vehicle was told, whoever told it: the active reference is the one the flight
+controller reports (ATTITUDE_TARGET, logged on /controller; the live /truth records carry the
+latest). Other stations (a person's MAVProxy or QGroundControl on --station-port) may command
+too; the latest command wins, component by component: the scenario's actions change only what
+they name, so a station's beta_r holds until the scenario next sets beta_r. What another
+station changed is an event (/events, source "station", and the summary's station_events): a
+reference the flight controller reports that no command of this run's explains (in a mode
+whose reference is the station's target, attitude), a parameter whose PARAM_VALUE arrives
+unasked with a new value (the flight controller announces every change; the SITL announces the
+SIM_* changed through the flight controller), a mode change (HEARTBEAT), and a scenario action
+that replaces a station's value.
 """
 
 from __future__ import annotations
@@ -20,10 +32,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flight_controller.modes import ATTITUDE, MODES
 from mavlink_io import conventions
+from mavlink_io.conventions import model_direction_deg
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
-from mavlink_io.identity import (FC_COMPONENT_ID, ROTOR_NAMES, SITL_COMPONENT_ID, SYSTEM_ID,
-                                 TETHER_TENSION_NAME)
+from mavlink_io.identity import (
+    FC_COMPONENT_ID,
+    ROTOR_NAMES,
+    SITL_COMPONENT_ID,
+    SYSTEM_ID,
+    TETHER_TENSION_NAME,
+)
 
 from .actions import ACTIONS, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
@@ -32,6 +51,7 @@ from .scene import SCENE, TRANSFORMS, Scene
 RESEND_S = 0.5
 SCENE_INTERVAL_S = 0.5
 ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4}
+REFERENCE_NAMES = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
 IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE
@@ -56,6 +76,7 @@ class Counters:
     estimate_samples: int = 0
     resends: int = 0
     statustexts: list = field(default_factory=list)
+    station_events: list = field(default_factory=list)  # {"t_s", "what", ...}
 
 
 class ScriptedStation:
@@ -72,6 +93,11 @@ class ScriptedStation:
         self.sitl_address = None
         self.pending: list[Pending] = []
         self.counters = Counters()
+        self.active_deg: list[float] | None = None  # the reference the FC reports
+        self.reference_confirmed = False  # the FC has echoed this run's first reference
+        self.custom_mode: int | None = None  # the FC's mode (HEARTBEAT)
+        self.parameters: dict[str, float] = {}  # last known values, by MAVLink name
+        self.by_station: dict[str, float] = {}  # what another station set, not yet replaced
         self.record_interval_s = record_interval_s
         self._next_record = 0.0
         self._next_scene = 0.0
@@ -123,7 +149,7 @@ class ScriptedStation:
         elif kind == "NAMED_VALUE_FLOAT":
             self._on_value(mavlink_text(msg.name), float(msg.value))
         elif kind == "PARAM_VALUE":
-            self._confirm("sitl", mavlink_text(msg.param_id), float(msg.param_value))
+            self._parameter_echo(mavlink_text(msg.param_id), float(msg.param_value))
         elif kind == "STATUSTEXT":
             self._statustext("sitl", msg)
 
@@ -142,8 +168,9 @@ class ScriptedStation:
     def _emit_truth(self) -> None:
         record = dict(self.truth)
         record["t_s"] = self.t_s
-        record["beta_ref_deg"] = self.reference_deg[1]
-        record["beta_error_deg"] = record["beta_deg"] - self.reference_deg[1]
+        beta_ref = (self.active_deg or self.reference_deg)[1]  # the latest the FC reported
+        record["beta_ref_deg"] = beta_ref
+        record["beta_error_deg"] = record["beta_deg"] - beta_ref
         record["wind_speed_m_per_s"] = self.wind_speed
         self.log.record("/truth", self.t_ns, record)
         self.counters.truth_samples += 1
@@ -168,14 +195,66 @@ class ScriptedStation:
             self.log.record("/controller", self.t_ns, {
                 "t_s": msg.time_boot_ms * 1e-3, "xi_ref_deg": active[0],
                 "beta_ref_deg": active[1], "chi_ref_deg": active[2]})
-            self._confirm("fc", "attitude", active)
+            if self._confirm("fc", "attitude", active):
+                self.reference_confirmed = True
+            self._watch_reference(active)
+            self.active_deg = active
         elif kind == "NAMED_VALUE_FLOAT":
             self.log.record("/controller", self.t_ns, {
                 "t_s": msg.time_boot_ms * 1e-3, mavlink_text(msg.name): float(msg.value)})
         elif kind == "PARAM_VALUE":
-            self._confirm("fc", mavlink_text(msg.param_id), float(msg.param_value))
+            self._parameter_echo(mavlink_text(msg.param_id), float(msg.param_value))
         elif kind == "STATUSTEXT":
             self._statustext("fc", msg)
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == FC_COMPONENT_ID:
+            self._watch_mode(msg.custom_mode)
+
+    # --- what other stations did ------------------------------------------------------------
+    def _station_event(self, what: str, **details) -> None:
+        event = {"t_s": self.t_s, "what": what, **details}
+        self.counters.station_events.append(event)
+        self.log.record("/events", self.t_ns, {**event, "source": "station"})
+
+    def _watch_reference(self, active: list[float]) -> None:
+        """A reported reference no command of this run's explains: another station's target."""
+        if (not self.reference_confirmed or self.custom_mode not in (None, ATTITUDE.custom_mode)
+                or any(p.kind == "attitude" for p in self.pending)):
+            return
+        moved = [i for i in range(3) if abs(active[i] - self.reference_deg[i]) > 0.01]
+        if not moved:
+            return
+        for i in moved:
+            self.by_station[REFERENCE_NAMES[i]] = active[i]
+        self.reference_deg = list(active)  # the target now; the scenario's next action merges
+        self._station_event("reference set by another station: " + ", ".join(
+            f"{REFERENCE_NAMES[i][:-8]}_r {active[i]:.2f} deg" for i in moved),
+            reference_deg=list(active))
+
+    def _watch_mode(self, custom_mode: int) -> None:
+        if self.custom_mode is not None and custom_mode != self.custom_mode:
+            mode = next((m.name for m in MODES.values() if m.custom_mode == custom_mode),
+                        f"custom mode {custom_mode}")
+            self._station_event(f"mode {mode}", mode=mode)
+        self.custom_mode = custom_mode
+
+    def _parameter_echo(self, name: str, value: float) -> None:
+        """A PARAM_VALUE: the echo of this run's command, or news of another station's."""
+        if self._confirm(None, name, value):
+            self.parameters[name] = value
+            return
+        before = self.parameters.get(name)
+        if before is not None and abs(before - value) <= ECHO_TOLERANCE["param"] * max(
+                1.0, abs(value)):
+            return  # a repeated echo, nothing changed
+        self.parameters[name] = value
+        self.by_station[name] = value
+        if name == "SIM_WIND_SPD":
+            self.wind_speed = value  # recorded beside the truth
+        elif name == "SIM_WIND_DIR":
+            self.wind_direction = model_direction_deg(value)
+        was = "" if before is None else f" (was {before:g})"
+        self._station_event(f"{name} = {value:g} set by another station{was}", parameter=name,
+                            value=value, was=before)
 
     def _statustext(self, source: str, msg) -> None:
         text = mavlink_text(msg.text)
@@ -185,9 +264,17 @@ class ScriptedStation:
 
     # --- sending --------------------------------------------------------------------------
     def apply(self, changes: dict, t_action_s: float) -> None:
-        """Sends the commands for one scenario action (none: the current reference)."""
-        self.log.record("/events", self.t_ns, {"t_s": self.t_s, "action_t_s": t_action_s,
-                                               "changes": changes})
+        """Sends the commands for one scenario action (none: the current reference). Only what
+        the action names changes: the other components of the reference stay as they are
+        (another station's included)."""
+        overrides = self._overrides(changes)
+        event = {"t_s": self.t_s, "action_t_s": t_action_s, "changes": changes}
+        self.log.record("/events", self.t_ns, {**event, **({"overrides": overrides}
+                                                           if overrides else {})})
+        if overrides:
+            self._station_event(f"the scenario's action at {t_action_s:g} s replaces "
+                                + ", ".join(f"{k} {v:g}" for k, v in overrides.items())
+                                + " set by another station", overrides=overrides)
         reference_changed = not changes
         for key, value in changes.items():
             command = ACTIONS[key].chain
@@ -203,6 +290,17 @@ class ScriptedStation:
                                     command.to_param(value)))
         if reference_changed:
             self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
+
+    def _overrides(self, changes: dict) -> dict:
+        """Which of another station's values this action replaces (and forgets them)."""
+        replaced = {}
+        for key in changes:
+            command = ACTIONS[key].chain
+            name = (REFERENCE_NAMES[command.index] if isinstance(command, Reference)
+                    else command.name)
+            if name in self.by_station:
+                replaced[name] = self.by_station.pop(name)
+        return replaced
 
     def _queue(self, command: Pending) -> None:
         self.pending = [p for p in self.pending
@@ -240,15 +338,20 @@ class ScriptedStation:
             if now - command.sent_wall >= RESEND_S:
                 self._send(command)
 
-    def _confirm(self, target: str, name: str, echoed) -> None:
+    def _confirm(self, target: str | None, name: str, echoed) -> bool:
+        """Removes the pending command the echo agrees with; True if there was one. A
+        parameter's echo confirms it from either link (target None): the flight controller
+        also announces the SITL's SIM_* changes."""
         for command in list(self.pending):
-            if (command.target, command.name) != (target, name):
+            if command.name != name or target not in (None, command.target):
                 continue
             expected = np.radians(command.value) if command.kind == "attitude" else command.value
             got = np.radians(echoed) if command.kind == "attitude" else echoed
             if np.all(np.abs(np.asarray(expected) - np.asarray(got))
                       <= ECHO_TOLERANCE[command.kind] * np.maximum(1.0, np.abs(expected))):
                 self.pending.remove(command)
+                return True
+        return False
 
     def request_rates(self, rates_hz: dict[int, float]) -> None:
         """SET_MESSAGE_INTERVAL on the flight controller (e.g. the estimate at 100 Hz)."""

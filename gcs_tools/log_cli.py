@@ -6,8 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
+from .errors import UsageError
 from .flight_log import LogError, log_info, recover
 from .log_series import series_from_log
+from .run_folder import claim
 
 
 def add_log_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,9 +53,11 @@ def _info(args) -> int:
 
 
 def _recover(args) -> int:
-    if not Path(args.file).exists():
-        raise LogError(f"{args.file}: no such file")
-    result = recover(args.file, args.out)
+    try:
+        result = recover(args.file, args.out)
+    except OSError as err:  # the output cannot be written
+        raise LogError(f"cannot write the recovered log: {err.strerror}: "
+                       f"{err.filename}") from None
     ending = "the file ended cleanly" if result.clean_end else "a cut-off tail was dropped"
     print(f"recovered {result.messages} messages up to t = {result.last_ns * 1e-9:.3f} s "
           f"simulated ({ending}) into {result.path}")
@@ -71,15 +75,15 @@ def plot_main(args: argparse.Namespace) -> int:
     try:
         log_info(args.log)  # a clear message for a missing or unfinished file
         series, estimate = series_from_log(args.log)
-    except LogError as err:
+        if series["t_s"].size < 2:
+            raise LogError(f"{args.log} has no /truth samples to draw")
+        out = Path(args.out) if args.out else Path(args.log).parent
+        lock = claim(out)  # not while a run writes there
+    except (LogError, UsageError) as err:
         print(f"autogyro plot: error: {err}", file=sys.stderr)
         return 2
-    if series["t_s"].size < 2:
-        print(f"autogyro plot: error: {args.log} has no /truth samples to draw", file=sys.stderr)
-        return 2
-    out = Path(args.out) if args.out else Path(args.log).parent
-    out.mkdir(parents=True, exist_ok=True)
-    draw_figures(series, out, f"{Path(args.log).stem}: from the log", estimate)
+    with lock:
+        draw_figures(series, out, f"{Path(args.log).stem}: from the log", estimate)
     drawn = "attitude_control.png, rotor_states.png" + (", estimator.png" if estimate["t_s"].size
                                                           > 1 else "")
     print(f"drew {drawn} in {out}/")

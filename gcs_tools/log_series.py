@@ -1,6 +1,11 @@
 """Time series from a run's log: the /truth records as the offline runner's SIGNALS, and the
 estimator's error against the truth (the estimate interpolated onto nothing: the truth is
-interpolated onto the estimate's own times)."""
+interpolated onto the estimate's own times).
+
+beta_ref_deg (and so beta_error_deg) is the reference the flight controller reported as
+active (/controller, from its ATTITUDE_TARGET, by its own time stamps), held from one report to
+the next: what the vehicle was told, whoever told it. Before the first report, the first; a
+log without reports keeps the /truth records' own values."""
 
 from __future__ import annotations
 
@@ -43,7 +48,23 @@ def estimator_error(truth: dict, estimate: dict, after_s: float = 0.0) -> dict:
     return out
 
 
+def with_active_reference(series: dict, controller: list[dict]) -> dict:
+    """series with beta_ref_deg and beta_error_deg from the reported active reference."""
+    reports = sorted(((r["t_s"], r["beta_ref_deg"]) for r in controller
+                      if r.get("beta_ref_deg") is not None and r.get("t_s") is not None),
+                     key=lambda report: report[0])
+    if not reports or series["t_s"].size == 0:
+        return series
+    t_ref, beta_ref = (np.array(v, dtype=float) for v in zip(*reports))
+    held = np.clip(np.searchsorted(t_ref, series["t_s"] + 1e-9, side="right") - 1, 0, None)
+    out = dict(series)
+    out["beta_ref_deg"] = beta_ref[held]
+    out["beta_error_deg"] = series["beta_deg"] - out["beta_ref_deg"]
+    return out
+
+
 def series_from_log(path: str | Path) -> tuple[dict, dict]:
     """(truth series, estimate series) of a finished log."""
-    records = read_records(path, {"/truth", "/estimate"})
-    return truth_series(records["/truth"]), estimate_series(records["/estimate"])
+    records = read_records(path, {"/truth", "/estimate", "/controller"})
+    series = with_active_reference(truth_series(records["/truth"]), records["/controller"])
+    return series, estimate_series(records["/estimate"])

@@ -44,6 +44,7 @@ class RunResult:
     trim: Trim
     divergence: DivergenceError | None
     final_state: np.ndarray
+    interrupted: bool = False  # Ctrl-C: the series ends where the run was
 
 
 @dataclass
@@ -73,7 +74,8 @@ def _row(t, x, u, out, env: FlightState) -> list:
 def run_offline(scenario: Scenario,
                 progress: Callable[[float, float], None] | None = None) -> RunResult:
     """Trims at the initial reference and flies the scenario; progress(t, beta_deg) is called
-    about every simulated second. A divergence ends the run early and is returned, not raised."""
+    about every simulated second. A divergence or Ctrl-C ends the run early and is returned
+    (with what was flown), not raised."""
     params = scenario.params
     start = trim(params, scenario.beta_ref_deg, dt=scenario.dt_s)
     model = Model(params)
@@ -95,25 +97,30 @@ def run_offline(scenario: Scenario,
     env_p = params.environment
     field = WindField(env_p.turbulence_sigma_m_per_s, env_p.turbulence_length_m, control_dt,
                       np.random.default_rng([scenario.seed, 1]))
-    for tick in range(n_ticks):
-        t = tick * control_dt
-        while pending and pending[0].t_s <= t + 1e-9:
-            env.apply(pending.pop(0).changes)
-        wind = field.step(env.wind_speed + vehicle_faults.gust_speed(scenario.faults, t),
-                          env.wind_direction)
-        u = autopilot.update(Estimate(x[layout.ATTITUDE], x[layout.POSITION],
-                                      x[layout.VELOCITY]), control_dt)
-        try:
-            applied = vehicle_faults.brakes(scenario.faults, t, u)
-            step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, applied, wind)
-        except DivergenceError as err:
-            divergence = err
-            break
-        x, out = step.x, step.outputs
-        if (tick + 1) % record_every == 0:
-            rows.append(_row((tick + 1) * control_dt, x, applied, out, env))
-        if progress and (tick + 1) % progress_every == 0:
-            progress((tick + 1) * control_dt, math.degrees(x[layout.BETA]))
+    interrupted = False
+    try:
+        for tick in range(n_ticks):
+            t = tick * control_dt
+            while pending and pending[0].t_s <= t + 1e-9:
+                env.apply(pending.pop(0).changes)
+            wind = field.step(env.wind_speed + vehicle_faults.gust_speed(scenario.faults, t),
+                              env.wind_direction)
+            u = autopilot.update(Estimate(x[layout.ATTITUDE], x[layout.POSITION],
+                                          x[layout.VELOCITY]), control_dt)
+            try:
+                applied = vehicle_faults.brakes(scenario.faults, t, u)
+                step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, applied,
+                                     wind)
+            except DivergenceError as err:
+                divergence = err
+                break
+            x, out = step.x, step.outputs
+            if (tick + 1) % record_every == 0:
+                rows.append(_row((tick + 1) * control_dt, x, applied, out, env))
+            if progress and (tick + 1) % progress_every == 0:
+                progress((tick + 1) * control_dt, math.degrees(x[layout.BETA]))
+    except KeyboardInterrupt:
+        interrupted = True
     table = np.array(rows)
     series = {name: table[:, k] for k, name in enumerate(SIGNALS)}
-    return RunResult(series, start, divergence, x)
+    return RunResult(series, start, divergence, x, interrupted)

@@ -192,7 +192,10 @@ def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") 
     top = ["name", "description", "duration_s", "seed", "vehicle", "initial", "controller",
            "simulation", "actions", "checks", "faults"]
     _only("scenario", data, top)
-    duration = _number("duration_s", data.get("duration_s", 0.0), 1e-3, 1e7, "s")
+    if "duration_s" not in data:
+        raise ScenarioError("duration_s is missing: the run's length in simulated seconds "
+                            "(e.g. duration_s = 120)")
+    duration = _number("duration_s", data["duration_s"], 1e-3, 1e7, "s")
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError(f"seed = {seed!r}: expected a whole number >= 0")
@@ -232,13 +235,25 @@ def scenario_from_dict(data: Mapping[str, Any], signals, source_text: str = "") 
                     faults, source_text)
 
 
-def load_scenario(path: str | Path, signals) -> Scenario:
-    path = Path(path)
+def _read(path: Path) -> str:
+    if path.is_dir():
+        shipped = sorted(p.name for p in path.glob("*.toml"))[:6]
+        inside = f"; in it: {', '.join(shipped)}" if shipped else ""
+        raise ScenarioError(f"{path} is a directory, not a scenario file{inside}")
     try:
-        text = path.read_text(encoding="utf-8")
-        data = tomllib.loads(text)
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError(f"scenario file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ScenarioError(f"scenario file {path}: cannot read it "
+                            f"({getattr(err, 'strerror', None) or err})") from None
+
+
+def load_scenario(path: str | Path, signals) -> Scenario:
+    path = Path(path)
+    text = _read(path)
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"{path}: not valid TOML ({err})") from None
     try:

@@ -2,6 +2,11 @@
 
 Both read only the time series (signal name -> array), so the offline runner and the logs of
 the full MAVLink chain are judged by the same code.
+
+A check whose window the run did not fly to its end (an interrupted or crashed run, or one
+whose samples stop short of the window's end by more than REACH_SLACK_S beyond one record
+interval) is `not reached`: passed is None, neither a pass nor a failure, and no value is
+computed from the part that was flown.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ from .scenario import Check, Scenario
 
 ROTORS = ("A", "B", "D", "E")
 WINDOW_S = 200.0  # the paper's "last 200 s before and after the step"
+REACH_SLACK_S = 0.1  # a chain run stops within 0.05 s of its duration, between two samples
 
 
 def _window(series, start: float, end: float) -> np.ndarray:
@@ -29,13 +35,23 @@ def statistic(values: np.ndarray, stat: str) -> float:
             "std": np.std}[stat](values).item()
 
 
-def evaluate_check(check: Check, series) -> dict:
+def reached(check: Check, series, record_interval_s: float = 0.0) -> bool:
+    """Whether the samples cover the check's window to its end (within one record interval)."""
+    t = series["t_s"]
+    return t.size > 0 and float(t[-1]) >= check.to_s - record_interval_s - REACH_SLACK_S
+
+
+def evaluate_check(check: Check, series, record_interval_s: float = 0.0) -> dict:
+    result = {"name": check.name, "signal": check.signal, "stat": check.stat,
+              "window_s": [check.from_s, check.to_s], "min": check.min, "max": check.max}
+    if not reached(check, series, record_interval_s):
+        t = series["t_s"]
+        return {**result, "value": None, "passed": None, "reached": False,
+                "flown_to_s": float(t[-1]) if t.size else 0.0}
     value = statistic(series[check.signal][_window(series, check.from_s, check.to_s)], check.stat)
     passed = math.isfinite(value) and (check.min is None or value >= check.min) and \
         (check.max is None or value <= check.max)
-    return {"name": check.name, "signal": check.signal, "stat": check.stat,
-            "window_s": [check.from_s, check.to_s], "value": value, "min": check.min,
-            "max": check.max, "passed": bool(passed)}
+    return {**result, "value": value, "passed": bool(passed), "reached": True}
 
 
 def _windows(scenario: Scenario, series) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -85,5 +101,5 @@ def summarize(scenario: Scenario, series, checks: list[dict], *, divergence=None
         "checks": checks,
         "diverged": None if divergence is None else str(divergence),
     }
-    summary["passed"] = divergence is None and all(c["passed"] for c in checks)
+    summary["passed"] = divergence is None and all(c["passed"] is True for c in checks)
     return summary

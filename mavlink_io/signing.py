@@ -29,7 +29,8 @@ def load_key(path: str | Path) -> bytes:
     try:
         text = path.read_text(encoding="utf-8").strip()
     except (OSError, UnicodeDecodeError) as err:
-        raise SigningKeyError(f"signing key file {path}: cannot read it ({err})") from None
+        raise SigningKeyError(f"signing key file {path}: cannot read it "
+                              f"({getattr(err, 'strerror', None) or err})") from None
     if not text:
         raise SigningKeyError(f"signing key file {path} is empty (64 hex digits or a passphrase)")
     if len(text) == 64:

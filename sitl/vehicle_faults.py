@@ -140,7 +140,8 @@ def load_faults(path: str | Path) -> tuple[VehicleFault, ...]:
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError) as err:
-        raise FaultError(f"fault file {path}: cannot read it ({err})") from None
+        raise FaultError(f"fault file {path}: cannot read it "
+                         f"({getattr(err, 'strerror', None) or err})") from None
     except tomllib.TOMLDecodeError as err:
         raise FaultError(f"fault file {path}: not valid TOML ({err})") from None
     unknown = sorted(set(data) - {"faults"})

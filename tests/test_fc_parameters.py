@@ -5,8 +5,7 @@ from types import SimpleNamespace
 import pytest
 
 from flight_controller.autopilot import Autopilot
-from flight_controller.parameters import (REFERENCE_LIMITS_DEG, ParameterFileError,
-                                          ParameterTable)
+from flight_controller.parameters import REFERENCE_LIMITS_DEG, ParameterFileError, ParameterTable
 
 
 def _fc():

@@ -201,10 +201,15 @@ def params_to_dict(params: VehicleParams) -> dict[str, dict[str, Any]]:
 def load_params(path: str | Path) -> VehicleParams:
     """Reads a TOML parameter file; any section or key may be omitted (defaults apply)."""
     path = Path(path)
+    if path.is_dir():
+        raise ParameterError(f"parameter file {path} is a directory")
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ParameterError(f"parameter file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ParameterError(f"parameter file {path}: cannot read it "
+                             f"({getattr(err, 'strerror', None) or err})") from None
     except tomllib.TOMLDecodeError as err:
         raise ParameterError(f"{path}: not valid TOML ({err})") from None
     try:
