@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mavlink_io import conventions
-from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 
 
@@ -17,9 +17,8 @@ from tests.station import Station
 def chain(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("chain")
     hil, truth = free_ports(2)
-    instance = free_instance()
-    gcs = Station(bind_port=14540 + 10 * instance)
-    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
+    gcs = Station()
+    fc = start_fc(hil, "--gcs-port", str(gcs.port), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(tmp / "fc.json"))
     sitl = start_sitl(hil, truth, "--speed", "4", "--duration", "60", "--stats",
                       str(tmp / "sitl.json"))

@@ -4,7 +4,7 @@
 import json
 import time
 
-from tests.sitl_harness import finish, free_instance, free_ports, start_fc, start_sitl
+from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 
 FLOOD_S = 6.0
@@ -13,12 +13,11 @@ SETTLE_S = 15.0  # the estimator settles in about 10 s
 
 def test_control_period_p99_under_a_flood(tmp_path):
     hil, truth = free_ports(2)
-    instance = free_instance()
     stats = tmp_path / "fc.json"
-    fc = start_fc(hil, "--instance", str(instance), "--initial-brakes=-0.41,-0.21",
+    gcs = Station()
+    fc = start_fc(hil, "--gcs-port", str(gcs.port), "--initial-brakes=-0.41,-0.21",
                   "--idle-exit", "3", "--stats", str(stats))
     sitl = start_sitl(hil, truth, "--speed", "1", "--duration", str(SETTLE_S + FLOOD_S + 2))
-    gcs = Station(bind_port=14550 + 10 * instance)
     gcs.wait_text("control on", SETTLE_S + 10)  # flood once the control loop runs (EKF settled)
     request = gcs.mav.param_request_read_encode(1, 1, b"KP_BETA", -1).pack(gcs.mav)
     sent, replies, start = 0, 0, time.monotonic()
