@@ -1,8 +1,9 @@
 """The scripted ground station of a chain run: listens to the flight controller and the SITL's
 truth stream, logs every frame, and applies the scenario's actions at their simulated times.
 
-Simulated time is the truth stream's time_boot_ms (the SITL owns the clock). An action due at
-t is sent when the first truth sample at or after t arrives; its send time is logged in
+Simulated time is the truth stream's time_boot_ms (the SITL owns the clock). Every frame on
+the link to the flight controller also goes to the run's .tlog (gcs_tools/tlog.py). An action
+due at t is sent when the first truth sample at or after t arrives; its send time is logged in
 /events. Commands go out the way a person's station sends them (gcs_tools/actions.py says which
 key becomes which command):
     Reference                SET_ATTITUDE_TARGET to the flight controller (the MAVLink frame
@@ -22,12 +23,18 @@ import numpy as np
 
 from mavlink_io import conventions
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
-from mavlink_io.identity import (FC_COMPONENT_ID, ROTOR_NAMES, SITL_COMPONENT_ID, SYSTEM_ID,
-                                 TETHER_TENSION_NAME)
+from mavlink_io.identity import (
+    FC_COMPONENT_ID,
+    ROTOR_NAMES,
+    SITL_COMPONENT_ID,
+    SYSTEM_ID,
+    TETHER_TENSION_NAME,
+)
 
 from .actions import ACTIONS, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
 from .scene import SCENE, TRANSFORMS, Scene
+from .tlog import TelemetryLog
 
 RESEND_S = 0.5
 SCENE_INTERVAL_S = 0.5
@@ -61,13 +68,17 @@ class Counters:
 class ScriptedStation:
     def __init__(self, log: FlightLog, scene: Scene, gcs: MavlinkEndpoint,
                  truth: MavlinkEndpoint, reference_deg: list[float], wind_speed: float,
-                 wind_direction_deg: float, record_interval_s: float = 0.1):
+                 wind_direction_deg: float, record_interval_s: float = 0.1,
+                 tlog: TelemetryLog | None = None):
         self.log, self.scene, self.gcs, self.truth_link = log, scene, gcs, truth
+        self.tlog = tlog
         self.reference_deg = list(reference_deg)  # [xi_r, beta_r, chi_r]
         self.wind_speed, self.wind_direction = wind_speed, wind_direction_deg
         self.t_s = 0.0
         self.truth: dict = {}
         self.values: dict[str, float] = {}
+        self.estimate: dict[str, float] = {}  # the flight controller's latest ATTITUDE, deg
+        self.active_reference_deg: list[float] | None = None  # its ATTITUDE_TARGET echo
         self.fc_address = None
         self.sitl_address = None
         self.pending: list[Pending] = []
@@ -97,8 +108,10 @@ class ScriptedStation:
 
     def _log_frame(self, link: str, direction: str, msg) -> None:
         t_ns = self.t_ns
-        self.log.write(f"/mavlink/raw/{link}/{direction}", t_ns, bytes(msg.get_msgbuf()),
-                       encoding="mavlink")
+        frame = bytes(msg.get_msgbuf())
+        self.log.write(f"/mavlink/raw/{link}/{direction}", t_ns, frame, encoding="mavlink")
+        if link == "gcs" and self.tlog is not None:
+            self.tlog.write(self.t_s, frame)
         record = msg.to_dict()
         record.pop("mavpackettype", None)
         self.log.write(f"/mavlink/{link}/{direction}/{msg.get_type()}", t_ns,
@@ -158,13 +171,15 @@ class ScriptedStation:
         kind = msg.get_type()
         if kind == "ATTITUDE":
             xi, beta, chi = conventions.model_from_euler(msg.roll, msg.pitch, msg.yaw)
-            self.log.record("/estimate", self.t_ns, {
-                "t_s": msg.time_boot_ms * 1e-3, "xi_deg": math.degrees(xi),
-                "beta_deg": math.degrees(beta), "chi_deg": math.degrees(chi)})
+            self.estimate = {"xi_deg": math.degrees(xi), "beta_deg": math.degrees(beta),
+                             "chi_deg": math.degrees(chi)}
+            self.log.record("/estimate", self.t_ns, {"t_s": msg.time_boot_ms * 1e-3,
+                                                     **self.estimate})
             self.counters.estimate_samples += 1
         elif kind == "ATTITUDE_TARGET":
             roll, pitch, yaw = conventions.euler_from_quaternion(msg.q)
             active = [math.degrees(a) for a in conventions.model_from_euler(roll, pitch, yaw)]
+            self.active_reference_deg = active
             self.log.record("/controller", self.t_ns, {
                 "t_s": msg.time_boot_ms * 1e-3, "xi_ref_deg": active[0],
                 "beta_ref_deg": active[1], "chi_ref_deg": active[2]})

@@ -66,7 +66,7 @@ def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def plot_main(args: argparse.Namespace) -> int:
-    from .run_cli import draw_figures
+    from .run_outputs import draw_figures
 
     try:
         log_info(args.log)  # a clear message for a missing or unfinished file

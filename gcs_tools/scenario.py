@@ -47,15 +47,16 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from flight_controller.attitude import GainError
 from flight_controller.autopilot import default_gains, gains_with
 from flight_controller.modes import GAIN_FIELDS
 from sitl.model.params import ParameterError, VehicleParams, params_from_dict
-from sitl.vehicle_faults import FaultError, VehicleFault, parse_faults
+from sitl.vehicle_faults import FaultError, parse_faults
 
 from .actions import ACTIONS
 
@@ -245,3 +246,33 @@ def load_scenario(path: str | Path, signals) -> Scenario:
         return scenario_from_dict(data, signals, text)
     except ScenarioError as err:
         raise ScenarioError(f"{path}: {err}") from None
+
+
+def with_seed(scenario: Scenario, seed: int) -> Scenario:
+    """The scenario flown with another seed (sensor noise and turbulence); its text says so, so
+    the run directory's scenario.toml flies the same run again."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ScenarioError(f"seed {seed!r}: expected a whole number >= 0")
+    return replace(scenario, seed=seed, source_text=seeded_text(scenario.source_text, seed))
+
+
+def seeded_text(text: str, seed: int) -> str:
+    """Scenario text with its top-level `seed` set (replaced, or added before the first table)."""
+    lines = text.splitlines()
+    top_end = next((i for i, line in enumerate(lines) if line.lstrip().startswith("[")),
+                   len(lines))
+    line = f"seed = {seed}"
+    for i in range(top_end):
+        if re.match(r"\s*seed\s*=", lines[i]):
+            lines[i] = line
+            break
+    else:
+        lines.insert(top_end, line)
+    new = "\n".join(lines) + "\n"
+    try:
+        if tomllib.loads(new).get("seed") == seed:
+            return new
+    except tomllib.TOMLDecodeError:
+        pass
+    raise ScenarioError(f"cannot set seed = {seed} in the scenario's text (a multi-line string "
+                        f"before the first table?); set it in the file")

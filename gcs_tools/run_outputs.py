@@ -1,0 +1,109 @@
+"""What a finished run leaves in its directory, whoever flew it (`autogyro run`, the flight
+API, a batch run): the checks judged on its time series, summary.json with the outcome,
+timeseries.npz, the figures, and the console report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .chain import ChainResult
+from .flight_log import json_safe
+from .log_series import estimator_error, series_from_log
+from .plots import attitude_figure, estimator_figure, rotor_figure
+from .scenario import Scenario
+from .verdict import evaluate_check, summarize
+
+
+def draw_figures(series: dict, out: Path, title: str, estimate: dict | None = None) -> None:
+    attitude_figure(series, out / "attitude_control.png", title)
+    rotor_figure(series, out / "rotor_states.png", title)
+    if estimate is not None and estimate["t_s"].size > 1:
+        estimator_figure(series, estimate, out / "estimator.png", title)
+
+
+def outcome(summary: dict) -> str:
+    """controlled (every check holds), degraded (flying, some check fails), or crashed (the
+    model left its physical range, or a process died), with the reason."""
+    if summary.get("diverged"):
+        return f"crashed: {summary['diverged']}"
+    if summary.get("failure"):
+        return f"crashed: {summary['failure']}"
+    return "controlled" if summary.get("passed") else "degraded"
+
+
+def judged(scenario: Scenario, series: dict, divergence=None) -> dict:
+    checks = [evaluate_check(c, series) for c in scenario.checks]
+    return summarize(scenario, series, checks, divergence=divergence)
+
+
+def chain_summary(scenario: Scenario, out: Path, result: ChainResult):
+    """(summary, series or None, estimate, title) of a chain run, from its log; writes
+    timeseries.npz."""
+    if result.log_path.exists():
+        series, estimate = series_from_log(result.log_path)
+    else:  # the run ended before its log was opened (a port taken, say)
+        series, estimate = {"t_s": np.zeros(0)}, {"t_s": np.zeros(0)}
+    flown = series["t_s"].size >= 2
+    if flown:
+        summary = judged(scenario, series, result.sitl_stats.get("diverged"))
+        np.savez_compressed(out / "timeseries.npz", **series)
+    else:
+        summary = {"scenario": scenario.name, "checks": [], "diverged": None}
+    summary["mode"] = "chain"
+    summary["seed"] = scenario.seed
+    summary["failure"] = result.failure
+    summary["passed"] = bool(summary.get("passed")) and result.failure is None
+    summary["log"] = str(result.log_path)
+    summary["tlog"] = str(result.tlog_path) if result.tlog_path else None
+    summary["wall_time_s"] = result.wall_time_s
+    summary["real_time_factor"] = result.sim_time_s / max(result.wall_time_s, 1e-9)
+    summary["chain"] = _chain_figures(result, series, estimate)
+    title = f"{scenario.name}: full MAVLink chain, controller on the EKF estimate"
+    return summary, (series if flown else None), estimate, title
+
+
+def _chain_figures(result: ChainResult, series: dict, estimate: dict) -> dict:
+    sitl, fc = result.sitl_stats, result.fc_stats
+    figures = {"sim_time_s": result.sim_time_s,
+               "lockstep_real_time_factor": sitl.get("lockstep_real_time_factor"),
+               "lockstep_resends": sitl.get("resends"), "lockstep_losses":
+                   sitl.get("lockstep_losses"), "stale_controls": sitl.get("stale_controls"),
+               "bad_frames": sitl.get("bad_frames"), "station_resends": result.station_resends,
+               "control_period_p99_ms": fc.get("control_period_p99_ms"),
+               "statustexts": result.statustexts[-20:]}
+    if series["t_s"].size >= 2:
+        figures["estimator_error_deg"] = estimator_error(series, estimate, after_s=10.0)
+    return figures
+
+
+def write_outputs(summary: dict, out: Path, series: dict | None, title: str,
+                  estimate: dict | None = None) -> dict:
+    """Sets the outcome, writes summary.json and draws the figures; returns the summary."""
+    summary["outcome"] = outcome(summary)
+    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+    if series is not None and series["t_s"].size > 1:
+        draw_figures(series, out, title, estimate)
+    return summary
+
+
+def report(summary: dict, out: Path) -> None:
+    """The run's result on stdout: every check, the failure, the outcome, the speed."""
+    for check in summary["checks"]:
+        mark = "PASS" if check["passed"] else "FAIL"
+        print(f"{mark}  {check['name']}: {check['stat']} of {check['signal']} over "
+              f"{check['window_s'][0]:g}-{check['window_s'][1]:g} s = {check['value']:.4g}")
+    if summary.get("diverged"):
+        print(f"FAIL  run diverged: {summary['diverged']}")
+    if summary.get("failure"):
+        print(f"FAIL  {summary['failure']}")
+    print(f"outcome: {summary['outcome']}")
+    chain = summary.get("chain")
+    if chain and chain.get("estimator_error_deg", {}).get("samples"):
+        e = chain["estimator_error_deg"]
+        print(f"estimator RMS error: xi {e['xi_deg']['rms']:.4f}, beta {e['beta_deg']['rms']:.4f},"
+              f" chi {e['chi_deg']['rms']:.4f} deg over {e['samples']} samples")
+    print(f"{summary.get('duration_s', 0.0):.0f} s simulated in {summary['wall_time_s']:.1f} s "
+          f"({summary['real_time_factor']:.1f}x real time); results in {out}/")
