@@ -12,27 +12,27 @@ passed, 1 a check failed or the run crashed, 2 bad input (one line on stderr), 1
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .chain import INTERRUPTED, run_chain
+from .chain import run_chain
 from .errors import UsageError
-from .flight_log import json_safe
-from .log_series import estimator_error, series_from_log
 from .offline import SIGNALS, run_offline
-from .plots import attitude_figure, estimator_figure, rotor_figure
 from .progress import Progress
 from .run_folder import claim, keep_unfinished_log
-from .scenario import Scenario, load_scenario
-from .verdict import evaluate_check, summarize
+from .run_outputs import chain_summary, judged, report, write_outputs
+from .scenario import Scenario, load_scenario, with_seed
 
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a Ctrl-C
 
 
-def _speed(text: str) -> str:
+class RunError(UsageError):
+    """Options that do not go together; one line."""
+
+
+def parse_speed(text: str) -> str:
     if text != "max":
         try:
             if not float(text) > 0.0:
@@ -40,6 +40,16 @@ def _speed(text: str) -> str:
         except ValueError:
             raise argparse.ArgumentTypeError(f"--speed {text!r}: a number > 0 or 'max'") from None
     return text
+
+
+def _seed(text: str) -> int:
+    try:
+        seed = int(text)
+    except ValueError:
+        seed = -1
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"--seed {text!r}: a whole number >= 0")
+    return seed
 
 
 def _port(text: str) -> int:
@@ -58,7 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--offline", action="store_true",
                         help="model and controller in one process, controller fed the true "
                              "attitude (no processes, no MAVLink; the reference for the chain)")
-    parser.add_argument("--speed", type=_speed, metavar="max|N",
+    parser.add_argument("--speed", type=parse_speed, metavar="max|N",
                         help="chain runs: max = lockstep as fast as it goes (default), N = N x "
                              "real time (1 = real time, for connecting MAVProxy or QGC)")
     parser.add_argument("--station-port", type=_port, action="append",
@@ -67,33 +77,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "this UDP port on 127.0.0.1, so a person can watch and command "
                              "with QGroundControl (14550) or `mavproxy.py --master "
                              "udpin:127.0.0.1:14550`; repeatable")
+    parser.add_argument("--seed", type=_seed, metavar="N",
+                        help="sensor-noise and turbulence seed, instead of the scenario's")
+    parser.add_argument("--fc-command", metavar="CMD",
+                        help="chain runs: start CMD as the flight controller instead of "
+                             "autogyro-fc; it finds the SITL's HIL port and the station's port "
+                             "in AUTOGYRO_HIL_PORT and AUTOGYRO_GCS_PORT (host: "
+                             "AUTOGYRO_SITL_HOST), or as {hil_port} and {gcs_port} in CMD "
+                             "(docs/flight_api.md)")
     parser.add_argument("--out", metavar="DIR",
                         help="output directory (default: runs/<scenario name>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def draw_figures(series: dict, out: Path, title: str, estimate: dict | None = None) -> None:
-    attitude_figure(series, out / "attitude_control.png", title)
-    rotor_figure(series, out / "rotor_states.png", title)
-    if estimate is not None and estimate["t_s"].size > 1:
-        estimator_figure(series, estimate, out / "estimator.png", title)
-
-
-class RunError(UsageError):
-    """Options that do not go together; one line."""
-
-
-def _check_options(args) -> None:
-    if args.offline:
-        for option, given in (("--speed", args.speed), ("--station-port", args.station_port)):
-            if given:
-                raise RunError(f"{option} is for runs through the chain; --offline has no "
-                               f"processes and runs as fast as it can")
-
-
 def main(args: argparse.Namespace) -> int:
     _check_options(args)
     scenario = load_scenario(args.scenario, SIGNALS)
+    if args.seed is not None:
+        scenario = with_seed(scenario, args.seed)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     lock = claim(out)
     try:
@@ -102,7 +103,19 @@ def main(args: argparse.Namespace) -> int:
         lock.close()
 
 
-def _run(args, scenario: Scenario, out: Path) -> int:
+def _check_options(args: argparse.Namespace) -> None:
+    if args.offline:
+        for option, given in (("--speed", args.speed), ("--station-port", args.station_port),
+                              ("--fc-command", args.fc_command)):
+            if given:
+                raise RunError(f"{option} is for runs through the chain; --offline has no "
+                               f"processes and runs as fast as it can")
+    if args.fc_command and args.station_port:
+        raise RunError("--station-port is for autogyro-fc; with --fc-command your flight "
+                       "controller decides where its telemetry goes")
+
+
+def _run(args: argparse.Namespace, scenario: Scenario, out: Path) -> int:
     kept = keep_unfinished_log(out, scenario.name)
     if kept is not None:
         print(f"note: an earlier run's unfinished log was kept as {kept} "
@@ -113,38 +126,15 @@ def _run(args, scenario: Scenario, out: Path) -> int:
         summary, series, title = _offline(scenario, out, progress)
         estimate = None
     else:
-        summary, series, estimate, title = _chain(scenario, out, args.speed or "max", progress,
-                                                  tuple(args.station_port or ()))
+        result = run_chain(scenario, out, args.speed or "max", progress,
+                           tuple(args.station_port or ()), args.fc_command)
+        summary, series, estimate, title = chain_summary(scenario, out, result)
     progress.close()
-    summary["outcome"] = outcome(summary)
-    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
-    if series is not None and series["t_s"].size > 1:
-        draw_figures(series, out, title, estimate)
-    _report(summary, out)
+    write_outputs(summary, out, series, title, estimate)
+    report(summary, out)
     if summary.get("interrupted"):
         return EXIT_INTERRUPTED
     return 0 if summary["passed"] else 1
-
-
-def outcome(summary: dict) -> str:
-    """controlled (every check holds), degraded (flying, some check fails), crashed (the
-    model left its physical range, or a process died, with the reason), or interrupted (Ctrl-C
-    before the end: its checks are judged only where their windows were flown)."""
-    if summary.get("interrupted"):
-        return "interrupted"
-    if summary.get("diverged"):
-        return f"crashed: {summary['diverged']}"
-    if summary.get("failure"):
-        return f"crashed: {summary['failure']}"
-    return "controlled" if summary.get("passed") else "degraded"
-
-
-def _judged(scenario: Scenario, series: dict, divergence=None) -> dict:
-    checks = [evaluate_check(c, series, scenario.record_interval_s) for c in scenario.checks]
-    if series["t_s"].size < 2:  # nothing flown to summarise
-        return {"scenario": scenario.name, "duration_s": 0.0, "checks": checks,
-                "diverged": None if divergence is None else str(divergence), "passed": False}
-    return summarize(scenario, series, checks, divergence=divergence)
 
 
 def _offline(scenario: Scenario, out: Path, progress) -> tuple[dict, dict, str]:
@@ -153,7 +143,7 @@ def _offline(scenario: Scenario, out: Path, progress) -> tuple[dict, dict, str]:
     wall = time.perf_counter() - start
     series = result.timeseries
     np.savez_compressed(out / "timeseries.npz", **series)
-    summary = _judged(scenario, series, result.divergence)
+    summary = judged(scenario, series, result.divergence)
     summary["mode"] = "offline"
     summary["interrupted"] = result.interrupted
     summary["passed"] = summary["passed"] and not result.interrupted
@@ -165,62 +155,3 @@ def _offline(scenario: Scenario, out: Path, progress) -> tuple[dict, dict, str]:
     return summary, series, f"{scenario.name}: offline, controller on true attitude"
 
 
-def _chain(scenario: Scenario, out: Path, speed: str, progress, station_ports):
-    result = run_chain(scenario, out, speed, progress, station_ports)
-    series, estimate = series_from_log(result.log_path)
-    summary = _judged(scenario, series, result.sitl_stats.get("diverged"))
-    if series["t_s"].size >= 2:
-        np.savez_compressed(out / "timeseries.npz", **series)
-    summary["mode"] = "chain"
-    summary["interrupted"] = result.failure == INTERRUPTED
-    summary["failure"] = None if summary["interrupted"] else result.failure
-    summary["passed"] = bool(summary.get("passed")) and result.failure is None
-    summary["station_events"] = result.station_events
-    summary["log"] = str(result.log_path)
-    summary["wall_time_s"] = result.wall_time_s
-    summary["real_time_factor"] = result.sim_time_s / max(result.wall_time_s, 1e-9)
-    summary["chain"] = _chain_figures(result, series, estimate)
-    title = f"{scenario.name}: full MAVLink chain, controller on the EKF estimate"
-    return summary, (series if series["t_s"].size >= 2 else None), estimate, title
-
-
-def _chain_figures(result, series: dict, estimate: dict) -> dict:
-    sitl, fc = result.sitl_stats, result.fc_stats
-    figures = {"sim_time_s": result.sim_time_s,
-               "lockstep_real_time_factor": sitl.get("lockstep_real_time_factor"),
-               "lockstep_resends": sitl.get("resends"), "lockstep_losses":
-                   sitl.get("lockstep_losses"), "stale_controls": sitl.get("stale_controls"),
-               "bad_frames": sitl.get("bad_frames"), "station_resends": result.station_resends,
-               "control_period_p99_ms": fc.get("control_period_p99_ms"),
-               "statustexts": result.statustexts[-20:]}
-    if series["t_s"].size >= 2:
-        figures["estimator_error_deg"] = estimator_error(series, estimate, after_s=10.0)
-    return figures
-
-
-def _report_check(check: dict) -> None:
-    window = (f"{check['name']}: {check['stat']} of {check['signal']} over "
-              f"{check['window_s'][0]:g}-{check['window_s'][1]:g} s")
-    if check["passed"] is None:
-        print(f"NOT REACHED  {window} (flown to {check['flown_to_s']:.1f} s)")
-    else:
-        print(f"{'PASS' if check['passed'] else 'FAIL'}  {window} = {check['value']:.4g}")
-
-
-def _report(summary: dict, out: Path) -> None:
-    for event in summary.get("station_events") or ():
-        print(f"station  t = {event['t_s']:.1f} s: {event['what']}")
-    for check in summary["checks"]:
-        _report_check(check)
-    if summary.get("diverged"):
-        print(f"FAIL  run diverged: {summary['diverged']}")
-    if summary.get("failure"):
-        print(f"FAIL  {summary['failure']}")
-    print(f"outcome: {summary['outcome']}")
-    chain = summary.get("chain")
-    if chain and "estimator_error_deg" in chain:
-        e = chain["estimator_error_deg"]
-        print(f"estimator RMS error: xi {e['xi_deg']['rms']:.4f}, beta {e['beta_deg']['rms']:.4f},"
-              f" chi {e['chi_deg']['rms']:.4f} deg over {e['samples']} samples")
-    print(f"{summary.get('duration_s', 0.0):.0f} s simulated in {summary['wall_time_s']:.1f} s "
-          f"({summary.get('real_time_factor', 0.0):.1f}x real time); results in {out}/")

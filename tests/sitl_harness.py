@@ -35,14 +35,6 @@ def free_ports(n: int) -> list[int]:
     return free_udp_ports(n)
 
 
-def free_instance() -> int:
-    """An --instance whose ground-station ports (14550 + 10 N, 14540 + 10 N) are free."""
-    for n in range(37, 100, 7):
-        if all(port_is_free(14550 + 10 * n + d) for d in (0, -10)):
-            return n
-    raise RuntimeError("no free instance")
-
-
 try:  # resolved here, so that the forked child only makes the call
     _PRCTL = ctypes.CDLL("libc.so.6", use_errno=True).prctl
 except (OSError, AttributeError):  # not Linux: stop_all still ends them
