@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+from gcs_tools.scenario import ScenarioError
 from sitl import __version__
 from sitl.model.model import DivergenceError
 from sitl.model.params import ParameterError
 from sitl.model.trim import TrimError
-from gcs_tools.scenario import ScenarioError
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,6 +42,19 @@ def build_parser() -> argparse.ArgumentParser:
                     "scenario file.")
     run_cli.add_arguments(run_parser)
     run_parser.set_defaults(run=run_cli.main)
+
+    from gcs_tools import batch_cli
+    batch_parser = sub.add_parser(
+        "batch", help="fly scenarios with many seeds at once; batch.csv, junit.xml, summary.md",
+        description="Flies every SCENARIO with every seed through the chain (each run its own "
+                    "`autogyro run` on its own free ports, in DIR/<scenario>/seed-<N>/), "
+                    "--workers N at a time or on a Dask cluster, then writes DIR/batch.csv (one "
+                    "row per run: outcome, every check's value, wall time), DIR/junit.xml (one "
+                    "testsuite per scenario, a testcase per check and seed) and DIR/summary.md "
+                    "(each check's mean, worst and p95 across seeds). Exits 1 if any run did "
+                    "not pass, 2 on a bad scenario file.")
+    batch_cli.add_arguments(batch_parser)
+    batch_parser.set_defaults(run=batch_cli.main)
 
     from gcs_tools import log_cli
     log_parser = sub.add_parser(

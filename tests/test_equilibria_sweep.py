@@ -1,18 +1,15 @@
 """`autogyro equilibria`: value parsing, the CSV, the figures, and local vs Dask engines."""
 
-import os
-import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 
-from gcs_tools.cli import main as autogyro
 from analysis.equilibria_cli import SweepInputError, parse_values
-from analysis.equilibria_table import point_row, read_csv
 from analysis.equilibria_sweep import SweepSpec, run_dask, run_local
+from analysis.equilibria_table import point_row, read_csv
+from gcs_tools.cli import main as autogyro
+from tests.dask_cluster import local_cluster
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = SweepSpec((4.5, 6.0), (10.0,), (1000.0, 1500.0))
@@ -76,49 +73,12 @@ def test_csv_has_units_and_blanks_for_failures(tmp_path, capsys):
     assert "1 not" in capsys.readouterr().out
 
 
-def _free_tcp_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _wait_for_workers(address: str, n: int, timeout: float) -> None:
-    from distributed import Client
-    with Client(address, timeout=timeout) as client:
-        client.wait_for_workers(n, timeout=timeout)
-
-
 @pytest.fixture()
 def cluster(tmp_path):
     """A real scheduler and two single-thread workers on loopback, always torn down."""
     pytest.importorskip("distributed")
-    port = _free_tcp_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ,
-           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    dask = [sys.executable, "-m"]
-    procs = [subprocess.Popen(dask + ["distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                      "--port", str(port), "--no-dashboard"],
-                              cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]
-    try:
-        for k in range(2):
-            procs.append(subprocess.Popen(
-                dask + ["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny",
-                        "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{k}",
-                        "--local-directory", str(tmp_path / f"w{k}")],
-                cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        _wait_for_workers(address, 2, timeout=60.0)
+    with local_cluster(tmp_path) as address:
         yield address
-    finally:
-        for proc in reversed(procs):
-            proc.terminate()
-        for proc in procs:
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=10)
 
 
 def test_dask_cluster_gives_the_local_results(cluster, local_points):
