@@ -17,8 +17,9 @@ README = (ROOT / "README.md").read_text(encoding="utf-8")
 
 
 def _code_lines() -> list[str]:
-    blocks = re.findall(r"```(?:sh)?\n(.*?)```", README, flags=re.S)
-    return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
+    blocks = re.findall(r"^```(\w*)\n(.*?)^```", README, flags=re.S | re.M)
+    return [line.strip() for language, block in blocks if language in ("", "sh")
+            for line in block.splitlines() if line.strip()]
 
 
 def test_ci_runs_the_readmes_test_command_verbatim():
