@@ -94,7 +94,8 @@ def run_offline(scenario: Scenario,
     divergence = None
     env_p = params.environment
     field = WindField(env_p.turbulence_sigma_m_per_s, env_p.turbulence_length_m, control_dt,
-                      np.random.default_rng([scenario.seed, 1]))
+                      np.random.default_rng([scenario.seed, 1]),
+                      split_gust=env_p.wind_profile != "uniform")
     for tick in range(n_ticks):
         t = tick * control_dt
         while pending and pending[0].t_s <= t + 1e-9:

@@ -21,8 +21,12 @@ def format_table(params: VehicleParams) -> str:
         part = getattr(params, section)
         for f in fields(part):
             m = meta[(section, f.name)]
-            rng = f"[{m['min']:g}, {m['max']:g}]"
-            rows.append(f"{section:<12} {f.name:<33} {getattr(part, f.name):<12g} "
+            value = getattr(part, f.name)
+            if "choices" in m:
+                rng, text = "|".join(m["choices"]), f"{value:<12}"
+            else:
+                rng, text = f"[{m['min']:g}, {m['max']:g}]", f"{value:<12g}"
+            rows.append(f"{section:<12} {f.name:<33} {text} "
                         f"{m['unit']:<9} {rng:<20} {m['source']}")
     return "\n".join(rows)
 

@@ -26,7 +26,7 @@ import select
 import signal
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -115,9 +115,10 @@ class Sitl:
                                           component_id=SITL_COMPONENT_ID)
         env = params.environment
         self.stream = TruthStream(self.truth_link, env.wind_speed_m_per_s, env.wind_direction_deg,
-                                  home=self._home())
+                                  home=self._home(), wind_shear=env.wind_shear_exponent)
         self.wind_field = WindField(env.turbulence_sigma_m_per_s, env.turbulence_length_m,
-                                    options.dt_s, np.random.default_rng([options.seed, 1]))
+                                    options.dt_s, np.random.default_rng([options.seed, 1]),
+                                    split_gust=env.wind_profile != "uniform")
         self.wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
         self.x = np.asarray(x0, dtype=float)
         self.k = 0
@@ -134,7 +135,16 @@ class Sitl:
         self._heard_controls = False
         self._lockstep_started = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
-        self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot), self.wind, self.u)
+        self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot),
+                                     self.model.wind_at_height(self.x[2], self.wind), self.u)
+
+    def _follow_wind_shear(self) -> None:
+        """A changed SIM_WIND_SHEAR takes effect from the next step (a model with that exponent:
+        packing is cheap, the compiled kernels are shared)."""
+        env = self.model.params.environment
+        if self.stream.wind_shear != env.wind_shear_exponent:
+            env = replace(env, wind_shear_exponent=self.stream.wind_shear)
+            self.model = Model(replace(self.model.params, environment=env))
 
     def _home(self):
         g = self.suite.params.gps
@@ -174,6 +184,7 @@ class Sitl:
                 pacer.restart(t)
             pacer.wait_until(t + dt, dt)
             speed, direction = self.stream.wind
+            self._follow_wind_shear()
             self.wind = self.wind_field.step(speed + vehicle_faults.gust_speed(faults, t),
                                              direction)
             applied = vehicle_faults.brakes(faults, t, self.u) if faults else self.u
@@ -184,7 +195,8 @@ class Sitl:
                 self._statustext(f"SITL: {err}"[:50], mavlink.MAV_SEVERITY_CRITICAL)
                 break
             self.x = step.x
-            self.truth = truth_from_step(step, self.wind, applied)
+            self.truth = truth_from_step(step, self.model.wind_at_height(step.x[2], self.wind),
+                                         applied)
             self.k += 1
             if self.lockstep:
                 self.stats.lockstep_steps += 1

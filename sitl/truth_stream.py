@@ -7,6 +7,8 @@ In: the parameter protocol for the environment, so a scenario or a person can ch
     SIM_WIND_SPD  wind speed, m/s (0..60)
     SIM_WIND_DIR  direction the wind comes FROM, deg clockwise from north (meteorological;
                   0 = from the north, which is the model's wind along +X since north = -X)
+    SIM_WIND_SHEAR  exponent alpha of the power-law wind profile (0..1; the mean wind at height
+                  z is SIM_WIND_SPD (z / z_ref)^alpha); the other profiles ignore it
 Out-of-range or non-finite PARAM_SETs are answered with the unchanged value, unknown names not
 at all (mavlink_io.parameters serves the protocol).
 """
@@ -24,7 +26,8 @@ from mavlink_io.parameters import ParameterServer
 
 from .truth import Truth
 
-SIM_PARAMS = {"SIM_WIND_SPD": (0.0, 60.0), "SIM_WIND_DIR": (-360.0, 360.0)}
+SIM_PARAMS = {"SIM_WIND_SPD": (0.0, 60.0), "SIM_WIND_DIR": (-360.0, 360.0),
+              "SIM_WIND_SHEAR": (0.0, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -38,9 +41,10 @@ class StreamRates:
 class SimParameters:
     """The SIM_* table (a mavlink_io.parameters.ParameterTable)."""
 
-    def __init__(self, wind_speed: float, wind_direction_deg: float):
+    def __init__(self, wind_speed: float, wind_direction_deg: float, wind_shear: float):
         self.values = {"SIM_WIND_SPD": wind_speed,
-                       "SIM_WIND_DIR": wind_from_direction_deg(wind_direction_deg)}
+                       "SIM_WIND_DIR": wind_from_direction_deg(wind_direction_deg),
+                       "SIM_WIND_SHEAR": wind_shear}
 
     @property
     def names(self) -> list[str]:
@@ -61,11 +65,11 @@ class TruthStream:
     """Publishes truth at its rates; answers the parameter protocol for SIM_* parameters."""
 
     def __init__(self, endpoint: MavlinkEndpoint, wind_speed: float, wind_direction_deg: float,
-                 rates: StreamRates = StreamRates(), home=HOME):
+                 rates: StreamRates = StreamRates(), home=HOME, wind_shear: float = 1.0 / 7.0):
         self.endpoint = endpoint
         self.rates = rates
         self.home = home
-        self.parameters = SimParameters(wind_speed, wind_direction_deg)
+        self.parameters = SimParameters(wind_speed, wind_direction_deg, wind_shear)
         self.server = ParameterServer(endpoint, self.parameters)
         self.listeners: set = set()
         self._next = {"attitude": 0.0, "position": 0.0, "values": 0.0, "heartbeat": 0.0}
@@ -82,6 +86,11 @@ class TruthStream:
     def wind(self) -> tuple[float, float]:
         """(speed m/s, model direction deg) as the parameters now say."""
         return self.values["SIM_WIND_SPD"], model_direction_deg(self.values["SIM_WIND_DIR"])
+
+    @property
+    def wind_shear(self) -> float:
+        """The power-law profile's exponent as the parameters now say."""
+        return self.values["SIM_WIND_SHEAR"]
 
     def send(self, msg) -> None:
         """Sends one message (e.g. a STATUSTEXT) to every listener now."""

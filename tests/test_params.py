@@ -5,7 +5,7 @@ from dataclasses import FrozenInstanceError
 import pytest
 
 from sitl.model.params import (ParameterError, VehicleParams, describe_params, load_params,
-                               params_from_dict)
+                               params_from_dict, params_to_dict)
 
 
 def test_defaults_are_the_papers_table(params):
@@ -22,7 +22,18 @@ def test_every_parameter_documents_unit_range_and_source():
     for row in rows:
         assert row["unit"] and row["doc"], row["name"]
         assert row["source"] in {"paper", "assumed", "calibrated"}, row["name"]
-        assert row["min"] <= row["default"] <= row["max"], row["name"]
+        if "choices" in row:
+            assert row["default"] in row["choices"], row["name"]
+        else:
+            assert row["min"] <= row["default"] <= row["max"], row["name"]
+
+
+def test_a_choice_loads_from_toml_and_round_trips(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text("[environment]\nwind_profile = 'log_law'\nwind_roughness_length_m = 0.1\n")
+    params = load_params(path)
+    assert params.environment.wind_profile == "log_law"
+    assert params_from_dict(params_to_dict(params)) == params
 
 
 def test_parameters_are_frozen(params):

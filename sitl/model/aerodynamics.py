@@ -9,6 +9,10 @@ alpha = phi + theta_0. Lift is normal to w, drag along it.
 Inflow [assumed]: one uniform induced velocity v_i per rotor along -z2, from Glauert's
 T = 2 rho A v_i sqrt(V_par^2 + (V_perp - v_i)^2) solved together with the element thrust by
 safeguarded Newton, seeded from the state alone so the result is a pure function of the state.
+
+Wind [paper: uniform]: `wind` is the mean wind at the reference height (3,), or that mean and a
+gust (6,). Under a wind profile the mean is scaled by the profile's factor at the hub (for the
+inflow and mu) and at every element's own height (for its loads); the gust is added unscaled.
 """
 
 from __future__ import annotations
@@ -21,12 +25,46 @@ from numba import njit
 from .kinematics import axis, coordinate_index
 from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD1, P_CD2,
                       P_CHORD, P_CN_MAX, P_HUB_RADIUS, P_LIFT_SLOPE, P_PITCH, P_RHO, P_STALL,
-                      P_STALL_WIDTH, P_TIP_RADIUS, R_AERO_POWER, R_HFORCE, R_INFLOW, R_MU,
-                      R_OMEGA, R_THRUST, R_TORQUE)
+                      P_STALL_WIDTH, P_TIP_RADIUS, P_WIND_PROFILE, P_WIND_REF_HEIGHT,
+                      P_WIND_SHEAR, P_WIND_Z0, R_AERO_POWER, R_HFORCE, R_INFLOW, R_MU,
+                      R_OMEGA, R_THRUST, R_TORQUE, WindProfile)
 from .vec3 import add, axpy, cross, dot, rows_transpose_times, scale, sub
 
 INFLOW_TAYLOR_STEP_M_S = 0.01  # see solve_inflow
 INFLOW_MAX_PASSES = 40
+POWER_LAW_MIN_HEIGHT_M = 0.01  # the power law is evaluated at no lower height
+_POWER_LAW = int(WindProfile.POWER_LAW)
+_LOG_LAW = int(WindProfile.LOG_LAW)
+
+
+@njit(cache=True)
+def wind_profile_factor(z, p):
+    """Mean wind speed at height z (m) over the speed at the reference height z_ref.
+
+    power law: (z / z_ref)^alpha; log law: ln(z / z0) / ln(z_ref / z0), 0 at and below z0;
+    uniform: 1.
+    """
+    kind = int(p[P_WIND_PROFILE])
+    z_ref = p[P_WIND_REF_HEIGHT]
+    if kind == _POWER_LAW:
+        return (max(z, POWER_LAW_MIN_HEIGHT_M) / z_ref) ** p[P_WIND_SHEAR]
+    if kind == _LOG_LAW:
+        z0 = p[P_WIND_Z0]
+        return math.log(max(z, z0) / z0) / math.log(z_ref / z0)
+    return 1.0
+
+
+@njit(cache=True)
+def _wind_at_hub(wind, z_hub, p):
+    """(wind at the hub, mean wind at the reference height, profile factor at the hub)."""
+    mean = (wind[0], wind[1], wind[2])
+    if wind.shape[0] == 3 and int(p[P_WIND_PROFILE]) == 0:
+        return mean, mean, 1.0
+    f_hub = wind_profile_factor(z_hub, p)
+    at_hub = scale(mean, f_hub)
+    if wind.shape[0] == 6:
+        at_hub = add(at_hub, (wind[3], wind[4], wind[5]))
+    return at_hub, mean, f_hub
 
 
 @njit(cache=True)
@@ -256,10 +294,22 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
 
 
 @njit(cache=True)
-def rotor_aero(i, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_ds, n_blades,
-               gen_force, out, elem_force):
+def _add_shear(w0y, w0z, mean_wind, f_hub, z_hinge, e_b, y_a, z_b, elem_s, p):
+    """Adds to one blade's element winds the profile's mean wind at the element's own height
+    less the hub's (which rel_hub already holds)."""
+    my, mz = dot(mean_wind, y_a), dot(mean_wind, z_b)
+    for e in range(elem_s.shape[0]):
+        df = wind_profile_factor(z_hinge + elem_s[e] * e_b[2], p) - f_hub
+        w0y[e] += df * my
+        w0z[e] += df * mz
+
+
+@njit(cache=True)
+def rotor_aero(i, z_c, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_ds,
+               n_blades, gen_force, out, elem_force):
     """Adds rotor i's aerodynamic generalized forces to gen_force; fills its outputs.
 
+    z_c: the height of C (the wind profile's argument, with each element's offset from C).
     elem_force (n_blades, n_el, 3) receives the inertial force on every element (pass an empty
     element axis to skip that work). Loads are
     summed per blade (force and moment about the hinge) before projection, which is exact.
@@ -272,7 +322,9 @@ def rotor_aero(i, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_
     rho1 = rows_transpose_times(c_f, (hub_pos[i, 0], hub_pos[i, 1], hub_pos[i, 2]))
     v_hub = add((qd[0], qd[1], qd[2]), cross(w_f, rho1))
     w_a = axpy(w_f, qd[kp], z2)
-    rel_hub = sub((wind[0], wind[1], wind[2]), v_hub)
+    hub_wind, mean_wind, f_hub = _wind_at_hub(wind, z_c + rho1[2], p)
+    profiled = int(p[P_WIND_PROFILE]) != 0
+    rel_hub = sub(hub_wind, v_hub)
     v_perp = dot(rel_hub, z2)
     in_plane = axpy(rel_hub, -v_perp, z2)
     v_par = math.sqrt(dot(in_plane, in_plane))
@@ -294,6 +346,9 @@ def rotor_aero(i, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, elem_
         for e in range(n_el):
             w0y[n, e] = by - elem_s[e] * sy
             w0z[n, e] = bz - elem_s[e] * sz
+        if profiled:
+            _add_shear(w0y[n], w0z[n], mean_wind, f_hub, z_c + rho1[2] + r_h * e_a[2], e_b,
+                       y_a, z_b, elem_s, p)
 
     sums = np.empty((n_blades, 12))
     elem_f = np.empty((n_blades, elem_force.shape[1], 6))

@@ -85,8 +85,8 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
         base = OUT_ROTOR + i * N_OUT_PER_ROTOR
         out[base + R_BRAKE_POWER] = -spin[i] * u[i] * qd[kp]
         if p[P_AERO_ON] != 0.0:
-            passes = rotor_aero(i, qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin, elem_s,
-                                elem_ds, n_blades, q_aero, out, elem_force[i])
+            passes = rotor_aero(i, q[2], qd, wind, c_f, g_mat, w_f, axes, p, hub_pos, spin,
+                                elem_s, elem_ds, n_blades, q_aero, out, elem_force[i])
             if passes < 0:
                 status = ModelStatus.INFLOW_NOT_CONVERGED
         else:

@@ -20,8 +20,10 @@ A point that fails a criterion is reported with status NOT_CONVERGED and the rea
 where no flight is possible (no wind, not enough lift, rotors that do not settle into
 autorotation, no catenary) with status INFEASIBLE. Neither carries numbers.
 
-The rotor balance does not depend on the tether or on where the vehicle is (uniform wind, the
-tether acts at C), so one balance serves every tether length at the same (beta, V_w).
+In uniform wind the rotor balance does not depend on the tether or on where the vehicle is (the
+tether acts at C), so one balance serves every tether length at the same (beta, V_w). Under a
+wind profile it depends on the height: trim.balance_on_tether finds the height where the
+tether holds the balance that was made there, once per tether length.
 """
 
 from __future__ import annotations
@@ -36,7 +38,14 @@ from .model import DivergenceError
 from .packing import N_OUT_PER_ROTOR, OUT_ROTOR, R_MU, R_OMEGA, R_THRUST
 from .params import VehicleParams
 from .tether import TetherError, catenary_profile, solve_catenary
-from .trim import RotorBalance, SpinUpError, TrimError, balance_rotors, tether_position
+from .trim import (
+    RotorBalance,
+    SpinUpError,
+    TrimError,
+    balance_on_tether,
+    balance_rotors,
+    tether_position,
+)
 
 CONVERGED = "converged"
 NOT_CONVERGED = "not_converged"
@@ -136,8 +145,17 @@ def _with_tether(params: VehicleParams, length_m: float) -> VehicleParams:
 def solve_equilibria(params: VehicleParams, beta_deg: float, tether_lengths_m=None, *,
                      dt: float = 0.01) -> list[Equilibrium]:
     """Equilibria at pitch beta_deg in the parameters' wind, one per tether length (default:
-    the parameters' length). One rotor balance serves all lengths."""
+    the parameters' length). In uniform wind one rotor balance serves all lengths; under a
+    wind profile the balance depends on the height, so each length has its own."""
     lengths = [params.tether.length_m] if tether_lengths_m is None else list(tether_lengths_m)
+    if params.environment.wind_profile == "uniform":
+        return _solve(params, beta_deg, lengths, dt, profiled=False)
+    return [_solve(_with_tether(params, length), beta_deg, [length], dt, profiled=True)[0]
+            for length in lengths]
+
+
+def _solve(params: VehicleParams, beta_deg: float, lengths: list, dt: float,
+           profiled: bool) -> list[Equilibrium]:
     wind = params.environment.wind_speed_m_per_s
 
     def point(length, status, reason="", steady=None, spin_up=math.nan):
@@ -145,10 +163,13 @@ def solve_equilibria(params: VehicleParams, beta_deg: float, tether_lengths_m=No
                            spin_up)
 
     try:
-        balance = balance_rotors(params, beta_deg, dt=dt)
+        if profiled:
+            balance = balance_on_tether(params, beta_deg, dt=dt)[0]
+        else:
+            balance = balance_rotors(params, beta_deg, dt=dt)
     except SpinUpError as err:
         return [point(length, NOT_CONVERGED, str(err)) for length in lengths]
-    except (TrimError, DivergenceError) as err:
+    except (TrimError, TetherError, DivergenceError) as err:
         return [point(length, INFEASIBLE, str(err)) for length in lengths]
     lift = balance.mean_force_n[2]
     if not lift > 0.0:

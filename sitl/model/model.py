@@ -5,6 +5,9 @@
     x = model.advance(x, t, dt, n_steps, u, wind)   # compiled RK4, raises DivergenceError
 
 Holding a Model holds no simulation state: every method is a function of its arguments.
+`wind` is the mean wind vector at the wind profile's reference height (3,), or that mean and a
+gust (6,) (see aerodynamics.py); under the default uniform profile a (3,) mean-plus-gust is the
+same thing.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout
+from .aerodynamics import wind_profile_factor
 from .derivative import evaluate, generalized_forces
 from .integrator import (L_MAX_FLAP, L_MAX_ROTOR, L_MAX_TILT, L_MIN_ROTOR, N_LIMITS, Divergence,
                          advance)
@@ -170,6 +174,14 @@ class Model:
             return DivergenceError(t, names[index] + " [deg]", math.degrees(value),
                                    f"|flap| <= {lim.max_flap_deg} deg", x)
         return DivergenceError(t, "state", value, f"code {code}", x)
+
+    def wind_at_height(self, z_m: float, wind) -> np.ndarray:
+        """The wind vector (3,) at height z_m for a kernel wind (3,) or (mean, gust) (6,)."""
+        wind = _f64(wind)
+        if wind.shape == (3,) and self.params.environment.wind_profile == "uniform":
+            return wind
+        at_z = wind[:3] * wind_profile_factor(float(z_m), self.packed.p)
+        return at_z + wind[3:6] if wind.shape == (6,) else at_z
 
     def output_names(self) -> list[str]:
         return output_names()

@@ -6,18 +6,34 @@ The kernels take plain float64 arrays; the names below are the only place their 
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
 
 from . import layout
-from .params import VehicleParams
+from .params import WIND_PROFILES, VehicleParams
 
 # Slots of the scalar parameter vector p.
 (P_FRAME_MASS, P_HUB_MASS, P_HUB_RADIUS, P_BLADE_MASS, P_TIP_RADIUS, P_CHORD, P_PITCH,
  P_RHO, P_G, P_LIFT_SLOPE, P_CD0, P_CD1, P_CD2, P_STALL, P_STALL_WIDTH, P_CN_MAX,
- P_TETHER_LENGTH, P_TETHER_WEIGHT, P_TETHER_EA, P_AERO_ON, P_TETHER_ON, N_P) = range(22)
+ P_TETHER_LENGTH, P_TETHER_WEIGHT, P_TETHER_EA, P_AERO_ON, P_TETHER_ON,
+ P_WIND_PROFILE, P_WIND_REF_HEIGHT, P_WIND_SHEAR, P_WIND_Z0, N_P) = range(26)
+
+
+class WindProfile(IntEnum):
+    """p[P_WIND_PROFILE]: the index of params.EnvironmentParams.wind_profile in WIND_PROFILES."""
+
+    UNIFORM = 0
+    POWER_LAW = 1
+    LOG_LAW = 2
+
+
+def choice_code(params_section, name: str) -> int:
+    """The index of a choice field's value among its allowed values (what the kernels read)."""
+    meta = next(f.metadata for f in fields(params_section) if f.name == name)
+    return meta["choices"].index(getattr(params_section, name))
 
 # Outputs per rotor, at OUT_ROTOR + rotor * N_OUT_PER_ROTOR + slot.
 (R_OMEGA, R_THRUST, R_TORQUE, R_HFORCE, R_MU, R_INFLOW, R_AERO_POWER, R_BRAKE_POWER,
@@ -114,6 +130,10 @@ def pack(params: VehicleParams, *, aero: bool = True, tether: bool = True,
     p[P_TETHER_EA] = t.axial_stiffness_n
     p[P_AERO_ON] = 1.0 if aero else 0.0
     p[P_TETHER_ON] = 1.0 if tether else 0.0
+    p[P_WIND_PROFILE] = choice_code(e, "wind_profile")
+    p[P_WIND_REF_HEIGHT] = e.wind_reference_height_m
+    p[P_WIND_SHEAR] = e.wind_shear_exponent
+    p[P_WIND_Z0] = e.wind_roughness_length_m
     hubs = hub_positions(a.hub_spacing_m, a.hub_height_m)
     elem_s, elem_ds = blade_elements(a.hub_radius_m, r.tip_radius_m, r.elements_per_blade)
     n_q = layout.N_Q
@@ -125,6 +145,10 @@ def pack(params: VehicleParams, *, aero: bool = True, tether: bool = True,
 
 
 def wind_vector(speed_m_s: float, direction_deg: float) -> np.ndarray:
-    """Uniform horizontal wind blowing toward `direction_deg` (0 = +X, 90 = +Y), m/s."""
+    """Horizontal mean wind blowing toward `direction_deg` (0 = +X, 90 = +Y), m/s; under a wind
+    profile this is the wind at the reference height."""
     d = math.radians(direction_deg)
     return np.array([speed_m_s * math.cos(d), speed_m_s * math.sin(d), 0.0])
+
+
+assert tuple(m.name.lower() for m in WindProfile) == WIND_PROFILES

@@ -25,6 +25,14 @@ def parameter(default: float | int, unit: str, low: float, high: float, source: 
                                             "source": source, "doc": doc})
 
 
+def choice(default: str, choices: tuple[str, ...], source: str, doc: str):
+    """A dataclass field whose value is one of `choices` (a model option, not a number).
+
+    Packed for the kernels as its index in `choices` (see packing.choice_code)."""
+    assert default in choices
+    return field(default=default, metadata={"unit": "-", "choices": choices, "source": source,
+                                            "doc": doc})
+
 
 @dataclass(frozen=True)
 class AirframeParams:
@@ -88,16 +96,35 @@ class TetherParams:
     axial_stiffness_n: float = parameter(4.17e6, "N", 1.0, 1e12, "paper", "axial stiffness EA")
 
 
+WIND_PROFILES = ("uniform", "power_law", "log_law")
+
+
 @dataclass(frozen=True)
 class EnvironmentParams:
-    """Uniform wind along +X by default, standard air, standard gravity."""
+    """Uniform wind along +X by default, standard air, standard gravity.
+
+    With a wind profile, wind_speed_m_per_s is the mean speed at wind_reference_height_m and the
+    mean wind at height z is that speed times the profile's factor (docs/model.md section 7)."""
 
     gravity_m_per_s2: float = parameter(9.81, "m/s^2", 0.0, 100.0, "paper", "gravity g")
     air_density_kg_per_m3: float = parameter(1.225, "kg/m^3", 0.0, 10.0, "assumed",
                                           "air density rho (sea level ISA)")
-    wind_speed_m_per_s: float = parameter(10.0, "m/s", 0.0, 60.0, "paper", "uniform wind V_w")
+    wind_speed_m_per_s: float = parameter(10.0, "m/s", 0.0, 60.0, "paper",
+                                          "mean wind V_w (at the reference height if profiled)")
     wind_direction_deg: float = parameter(0.0, "deg", -360.0, 360.0, "assumed",
                                        "direction the wind blows toward, from +X toward +Y")
+    wind_profile: str = choice("uniform", WIND_PROFILES, "paper",
+                               "mean wind with height: uniform (the paper's), power_law "
+                               "(z/z_ref)^alpha or log_law ln(z/z0)/ln(z_ref/z0)")
+    wind_reference_height_m: float = parameter(10.0, "m", 0.1, 5000.0, "assumed",
+                                               "height z_ref where the wind speed is "
+                                               "wind_speed_m_per_s (10 m: meteorological mast)")
+    wind_shear_exponent: float = parameter(1.0 / 7.0, "-", 0.0, 1.0, "assumed",
+                                           "power-law exponent alpha (1/7: neutral, open "
+                                           "terrain)")
+    wind_roughness_length_m: float = parameter(0.03, "m", 1e-5, 10.0, "assumed",
+                                               "log-law roughness length z0 (0.03 m: open "
+                                               "flat terrain)")
     turbulence_sigma_m_per_s: float = parameter(
         0.0, "m/s", 0.0, 10.0, "assumed",
         "Dryden turbulence intensity per axis (0 = steady wind); see sitl/model/turbulence.py")
@@ -137,9 +164,19 @@ SECTIONS: dict[str, type] = {f.name: f.default_factory  # type: ignore[misc]
                              for f in fields(VehicleParams)}
 
 
+def check_choice(section: str, name: str, value: Any, meta: Mapping[str, Any]) -> str:
+    """value if it is one of meta's choices; else one line naming the field and the choices."""
+    if not isinstance(value, str) or value not in meta["choices"]:
+        raise ParameterError(f"[{section}] {name} = {value!r}: expected one of "
+                             f"{', '.join(repr(c) for c in meta['choices'])}")
+    return value
+
+
 def check_value(section: str, name: str, value: Any, meta: Mapping[str, Any], kind: type) -> Any:
     """value as `kind` if it is a number within meta's range; else one line naming the field."""
     where = f"[{section}] {name}"
+    if "choices" in meta:
+        return check_choice(section, name, value, meta)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{where} = {value!r}: expected a number in {meta['unit']}")
     if kind is int and not float(value).is_integer():
@@ -164,7 +201,17 @@ def _build_section(section: str, values: Mapping[str, Any]):
 
 
 def check_consistency(params: VehicleParams) -> None:
-    """Checks that involve more than one field (single fields are checked on load)."""
+    """Checks that involve more than one field, and every choice (however it was built)."""
+    for section in SECTIONS:
+        part = getattr(params, section)
+        for f in fields(part):
+            if "choices" in f.metadata:
+                check_choice(section, f.name, getattr(part, f.name), f.metadata)
+    e = params.environment
+    if e.wind_profile == "log_law" and e.wind_reference_height_m <= e.wind_roughness_length_m:
+        raise ParameterError(f"[environment] wind_reference_height_m = "
+                             f"{e.wind_reference_height_m} m must exceed "
+                             f"wind_roughness_length_m = {e.wind_roughness_length_m} m")
     a, r = params.airframe, params.rotor
     if r.tip_radius_m <= a.hub_radius_m:
         raise ParameterError(f"[rotor] tip_radius_m = {r.tip_radius_m} m must exceed "

@@ -2,7 +2,8 @@
 
 What it solves (a quasi-static trim, docs/model.md §12's "one rotor time-marched" idea for all four):
 1. Rotors. In uniform wind the rotor loads do not depend on where the vehicle is, only on its
-   attitude. So the frame is held at (xi, beta, chi) = (0, beta_r, wind heading) and the 52-state
+   attitude (under a wind profile, on its height too: see 3). So the frame is held at
+   (xi, beta, chi) = (0, beta_r, wind heading) and the 52-state
    model is run with the frame's six coordinates locked until every rotor reaches its periodic
    autorotation (rotor speed steady, flapping periodic). Averaged over whole revolutions, the
    generalized force the frame would feel if released, R_f = Q_f - B_f - A_fr q_ddot_r
@@ -13,6 +14,9 @@ What it solves (a quasi-static trim, docs/model.md §12's "one rotor time-marche
    paper's controller converges to, so a run starts without a large attitude transient.
 3. Tether. The tether at C must pull with H = the mean force along the wind and V = mean lift
    minus weight. The elastic catenary's forward relations give the (l_p, z_c) where it does.
+   Under a wind profile steps 1-3 repeat with the frame held at the z_c step 3 found, until
+   z_c moves by less than PROFILE_HEIGHT_TOLERANCE_M (a fixed point: the rotors' force changes
+   little with height, so it converges in a few rounds).
 Not solved: the rolling moment and side force (zero by symmetry up to the rotors' 1/rev
 flapping), and the frame's own motion (it starts at rest). The result is a state near
 equilibrium, not an exact periodic orbit.
@@ -38,6 +42,9 @@ MAX_BRAKE_ITERATIONS = 8
 BRAKE_MOMENT_TOLERANCE_NM = 0.01
 BRAKE_PROBE_NM = 0.05
 AVERAGED_REVOLUTIONS = 4
+HELD_HEIGHT_M = 1000.0  # where the frame is held in uniform wind (anywhere above ground)
+PROFILE_HEIGHT_TOLERANCE_M = 0.05
+MAX_PROFILE_ROUNDS = 8
 
 
 class TrimError(ValueError):
@@ -71,9 +78,10 @@ def total_weight(params: VehicleParams) -> float:
     return mass * params.environment.gravity_m_per_s2
 
 
-def _held_rotor_state(params: VehicleParams, beta: float, heading: float, wind: float):
+def _held_rotor_state(params: VehicleParams, beta: float, heading: float, wind: float,
+                      z_c: float):
     x = np.zeros(layout.N_X)
-    x[layout.Z_C] = 1000.0  # anywhere above ground: uniform wind
+    x[layout.Z_C] = z_c
     x[layout.BETA] = beta
     x[layout.CHI] = heading
     tip_speed = max(wind, 1.0) / 0.2  # mu ~ 0.2 starts the rotors above their stall speed
@@ -174,10 +182,12 @@ class RotorBalance:
 
 
 def balance_rotors(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
-                   brake_limits_nm: tuple[float, float] = (-1.0, 0.0)) -> RotorBalance:
+                   brake_limits_nm: tuple[float, float] = (-1.0, 0.0),
+                   z_c: float = HELD_HEIGHT_M, x0: np.ndarray | None = None) -> RotorBalance:
     """Rotors to periodic autorotation at pitch beta_deg, brakes balancing pitch and yaw.
 
-    Nothing here depends on the tether or on where the vehicle is (uniform wind)."""
+    The frame is held at height z_c (which matters under a wind profile only), starting from
+    x0's rotors if given. Nothing here depends on the tether."""
     env = params.environment
     wind = env.wind_speed_m_per_s
     if wind <= 0.0:
@@ -188,7 +198,13 @@ def balance_rotors(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
     free[: layout.N_FRAME] = 0.0
     held = Model(params, tether=False, free=free)
     free_model = Model(params, tether=False)
-    x0 = _held_rotor_state(params, math.radians(beta_deg), heading, wind)
+    if x0 is None:
+        local = float(np.linalg.norm(held.wind_at_height(z_c, wind_vec)))  # profiled: not wind
+        x0 = _held_rotor_state(params, math.radians(beta_deg), heading,
+                               wind if env.wind_profile == "uniform" else local, z_c)
+    else:
+        x0 = x0.copy()
+        x0[layout.Z_C] = z_c
     x, spin_up_s = _spin_up(held, x0, np.zeros(layout.N_ROTORS), wind_vec, dt)
     brakes, residual, x, outputs = _trim_brakes(free_model, held, x, wind_vec, dt,
                                                 brake_limits_nm)
@@ -214,16 +230,41 @@ def tether_position(params: VehicleParams, force_n) -> tuple[float, float]:
     return l_p, z_c
 
 
+def _held_by_tether(params: VehicleParams, beta_deg: float, balance: RotorBalance):
+    try:
+        return tether_position(params, balance.mean_force_n)
+    except TrimError as err:
+        raise TrimError(f"beta = {beta_deg} deg, {err}") from None
+
+
+def balance_on_tether(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
+                      brake_limits_nm: tuple[float, float] = (-1.0, 0.0)):
+    """(RotorBalance, l_p, z_c): the rotor balance at the height where the tether holds it.
+
+    In uniform wind one balance at HELD_HEIGHT_M; under a wind profile the fixed point of
+    balance and tether height (module docstring, step 3). Raises TrimError, TetherError."""
+    balance = balance_rotors(params, beta_deg, dt=dt, brake_limits_nm=brake_limits_nm)
+    l_p, z_c = _held_by_tether(params, beta_deg, balance)
+    if params.environment.wind_profile == "uniform":
+        return balance, l_p, z_c
+    for _ in range(MAX_PROFILE_ROUNDS):
+        balance = balance_rotors(params, beta_deg, dt=dt, brake_limits_nm=brake_limits_nm,
+                                 z_c=z_c, x0=balance.x)
+        z_held = z_c
+        l_p, z_c = _held_by_tether(params, beta_deg, balance)
+        if abs(z_c - z_held) < PROFILE_HEIGHT_TOLERANCE_M:
+            return balance, l_p, z_c
+    raise TrimError(f"beta = {beta_deg} deg: the height under the wind profile did not settle "
+                    f"within {MAX_PROFILE_ROUNDS} rounds (last change {z_c - z_held:+.2f} m)")
+
+
 def trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
          brake_limits_nm: tuple[float, float] = (-1.0, 0.0)) -> Trim:
     """Near-equilibrium 52-state at pitch beta_deg in the parameters' wind and tether."""
-    balance = balance_rotors(params, beta_deg, dt=dt, brake_limits_nm=brake_limits_nm)
     heading = math.radians(params.environment.wind_direction_deg)
+    balance, l_p, z_c = balance_on_tether(params, beta_deg, dt=dt,
+                                          brake_limits_nm=brake_limits_nm)
     force = balance.mean_force_n
-    try:
-        l_p, z_c = tether_position(params, force)
-    except TrimError as err:
-        raise TrimError(f"beta = {beta_deg} deg, {err}") from None
     x = balance.x.copy()
     x[layout.X_C], x[layout.Y_C], x[layout.Z_C] = l_p * math.cos(heading), \
         l_p * math.sin(heading), z_c

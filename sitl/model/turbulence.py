@@ -104,18 +104,21 @@ def gust_vector(filters: DrydenDiscrete, state: np.ndarray, wind_direction_deg: 
 class WindField:
     """The wind a run sees: the (changeable) mean wind plus Dryden gusts, one step at a time.
 
-    With sigma = 0 it is the mean wind and draws nothing from the generator."""
+    With sigma = 0 it is the mean wind and draws nothing from the generator. With split_gust
+    (for a wind profile, which scales the mean but not the gust) a step with gusts returns
+    (mean, gust) as a (6,) vector, the form the model takes (aerodynamics.py)."""
 
     def __init__(self, sigma_m_s: float, length_m: float, dt_s: float,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator, *, split_gust: bool = False):
         self.sigma, self.length, self.dt, self.rng = sigma_m_s, length_m, dt_s, rng
+        self.split_gust = split_gust
         self._filters: DrydenDiscrete | None = None
         self._speed = math.nan
         self.state: np.ndarray | None = None
         self.gust = np.zeros(3)
 
     def step(self, speed_m_s: float, direction_deg: float) -> np.ndarray:
-        """The wind vector for the next step (model frame, m/s)."""
+        """The wind for the next step (model frame, m/s): (3,), or (6,) with split_gust."""
         mean = wind_vector(speed_m_s, direction_deg)
         if self.sigma <= 0.0:
             return mean
@@ -126,4 +129,6 @@ class WindField:
                 self.state = stationary_state(self._filters, self.rng)
         self.state = advance(self._filters, self.state, self.rng)
         self.gust = gust_vector(self._filters, self.state, direction_deg)
+        if self.split_gust:
+            return np.concatenate([mean, self.gust])
         return mean + self.gust
