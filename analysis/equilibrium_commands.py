@@ -1,4 +1,4 @@
-"""The equilibrium subcommands of `autogyro`: equilibria, calibrate, validate."""
+"""The equilibrium subcommands of `autogyro`: equilibria, calibrate, validate, linearize."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ _ADMISSIBLE = "{:g}-{:g}".format(*ADMISSIBLE_BETA_RANGE_DEG)
 
 
 def register(sub) -> None:
-    """Adds the three subcommands to the `autogyro` subparsers `sub`."""
-    from . import calibrate_cli, equilibria_cli, validate_cli
+    """Adds the four subcommands to the `autogyro` subparsers `sub`."""
+    from . import calibrate_cli, equilibria_cli, linearize_cli, validate_cli
 
     commands = (
         ("equilibria", equilibria_cli,
@@ -36,6 +36,14 @@ def register(sub) -> None:
          "Runs the default equilibrium sweep (or reads --csv) and writes a Markdown table, "
          "one line per docs/model.md §12 trend with its criterion, its numbers and PASS/FAIL. "
          "Exits 1 if a trend fails."),
+        ("linearize", linearize_cli,
+         "linear model at a periodic equilibrium: multiblade-averaged LTI, modes, Floquet",
+         "Linearizes the 52-state model along the rotors' periodic orbit at the equilibrium "
+         "(beta, V_w, l_t): multiblade (Coleman) coordinates, averaged over revolutions; "
+         "inputs the four braking torques, outputs attitude, position and tension. Writes "
+         "DIR/linear_model.npz (A, B, C, D and names, for python-control's StateSpace), "
+         "DIR/modes.csv, DIR/closed_loop_modes.csv (the paper's PI loops closed), "
+         "DIR/floquet.csv, and checks the model against the nonlinear one on a brake pulse."),
     )
     for name, module, help_text, description in commands:
         parser = sub.add_parser(name, help=help_text, description=description)
