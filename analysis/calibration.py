@@ -2,7 +2,8 @@
 
 Targets (analysis.paper.MU_TARGETS, at the paper's operating point V_w = 10 m/s, l_t = 1000 m):
 mu = 0.23 at beta = 4.5 deg, 0.21 at 5 deg, 0.17 at 7 deg (mu averaged over the four rotors and
-over four revolutions). Admissible (analysis.paper.ADMISSIBLE_BETA_RANGE_DEG, docs/model.md §12): the
+over four revolutions). Admissible (analysis.paper.ADMISSIBLE_BETA_RANGE_DEG,
+docs/model.md §12): the
 vehicle flies at every beta from 4.5 to 9 deg with the tether clear of the ground, i.e. the
 equilibrium converges and the lift margin V - w l_t is >= 0. The net lift grows with beta over
 that range, so the candidates are screened at its two ends and the chosen one is verified on the
@@ -31,8 +32,13 @@ from sitl.model import layout
 from sitl.model.equilibrium import Equilibrium, solve_equilibrium
 from sitl.model.params import VehicleParams
 
-from .paper import (ADMISSIBLE_BETA_RANGE_DEG, MU_GOAL, MU_TARGETS, REFERENCE_TETHER_M,
-                    REFERENCE_WIND_M_S)
+from .paper import (
+    ADMISSIBLE_BETA_RANGE_DEG,
+    MU_GOAL,
+    MU_TARGETS,
+    REFERENCE_TETHER_M,
+    REFERENCE_WIND_M_S,
+)
 
 SOLIDITY_BOUNDS = (0.02, 0.10)
 PITCH_BOUNDS_DEG = (0.0, 8.0)

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from sitl.model.params import load_params, VehicleParams
+from sitl.model.params import VehicleParams, load_params
 
 from .equilibria_plots import map_figure, profile_figure
 from .equilibria_sweep import SweepSpec, run_dask, run_local

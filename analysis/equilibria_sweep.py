@@ -8,9 +8,9 @@ same pure task function and return the points in the same order, so their result
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
-from typing import Callable
 
 from sitl.model.equilibrium import Equilibrium, solve_equilibria
 from sitl.model.params import VehicleParams
@@ -72,7 +72,8 @@ def run_dask(spec: SweepSpec, base: VehicleParams, address: str,
              timeout_s: float = 30.0) -> list[Equilibrium]:
     """The sweep on the Dask distributed cluster whose scheduler listens at `address`."""
     try:
-        from distributed import Client, as_completed as dask_completed
+        from distributed import Client
+        from distributed import as_completed as dask_completed
     except ImportError:
         raise RuntimeError("--dask needs the 'cluster' extra: pip install "
                            "'autogyro-sitl[cluster]'") from None

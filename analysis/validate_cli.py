@@ -14,8 +14,14 @@ from pathlib import Path
 
 from sitl.model.params import VehicleParams
 
-from .equilibria_cli import (DEFAULT_BETA, DEFAULT_TETHER, DEFAULT_WIND, SweepInputError,
-                             Progress, parse_values)
+from .equilibria_cli import (
+    DEFAULT_BETA,
+    DEFAULT_TETHER,
+    DEFAULT_WIND,
+    Progress,
+    SweepInputError,
+    parse_values,
+)
 from .equilibria_sweep import SweepSpec, run_local
 from .equilibria_table import point_row, read_csv
 from .paper import REFERENCE_TETHER_M, REFERENCE_WIND_M_S

@@ -13,8 +13,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .paper import (ADMISSIBLE_BETA_RANGE_DEG, ALTITUDE_PEAK_BETA_DEG, MU_AT_ALTITUDE_PEAK,
-                    MU_GOAL, MU_TARGETS, MU_VALID_RANGE, REFERENCE_TETHER_M, REFERENCE_WIND_M_S)
+from .paper import (
+    ADMISSIBLE_BETA_RANGE_DEG,
+    ALTITUDE_PEAK_BETA_DEG,
+    MU_AT_ALTITUDE_PEAK,
+    MU_GOAL,
+    MU_TARGETS,
+    MU_VALID_RANGE,
+    REFERENCE_TETHER_M,
+    REFERENCE_WIND_M_S,
+)
 
 PEAK_TOLERANCE_DEG = 1.0
 FLAT_M = 0.1

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-
 class GainError(ValueError):
     """Gains that do not make a controller; the message names the field."""
 

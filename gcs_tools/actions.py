@@ -16,8 +16,8 @@ that kind in ground_station.py).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from flight_controller.modes import GAIN_FIELDS
 from mavlink_io.conventions import wind_from_direction_deg

@@ -10,8 +10,8 @@ autopilot core. Everything is deterministic: no clocks, no random sources in the
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -20,8 +20,15 @@ from flight_controller.modes import Estimate
 from sitl import vehicle_faults
 from sitl.model import layout
 from sitl.model.model import DivergenceError, Model
-from sitl.model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_TENSION, R_MU, R_OMEGA,
-                                R_THRUST, wind_vector)
+from sitl.model.packing import (
+    N_OUT_PER_ROTOR,
+    OUT_ROTOR,
+    OUT_TETHER_TENSION,
+    R_MU,
+    R_OMEGA,
+    R_THRUST,
+    wind_vector,
+)
 from sitl.model.trim import Trim, trim
 from sitl.model.turbulence import WindField
 

@@ -90,7 +90,7 @@ class Scene:
 
     def _vehicle(self, stamp: dict, truth: dict) -> dict:
         discs = []
-        for i, name in enumerate(layout.ROTOR_NAMES):
+        for i in range(len(layout.ROTOR_NAMES)):
             braking = min(1.0, abs(truth.get(f"u{i + 1}_nm", 0.0) or 0.0))
             hub = self.hubs[i]
             discs.append({"pose": {"position": _vec(hub), "orientation": IDENTITY},

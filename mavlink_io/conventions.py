@@ -76,7 +76,8 @@ def geodetic_from_ned(north_m: float, east_m: float, down_m: float, home_lat_deg
     """(lat deg, lon deg, alt m AMSL) of a point north/east/down of home (flat earth)."""
     earth_radius = EARTH_RADIUS_M
     lat = home_lat_deg + math.degrees(north_m / earth_radius)
-    lon = home_lon_deg + math.degrees(east_m / (earth_radius * math.cos(math.radians(home_lat_deg))))
+    east_radius = earth_radius * math.cos(math.radians(home_lat_deg))
+    lon = home_lon_deg + math.degrees(east_m / east_radius)
     return lat, lon, home_alt_m - down_m
 
 
@@ -85,5 +86,6 @@ def ned_from_geodetic(lat_deg: float, lon_deg: float, alt_m: float, home_lat_deg
     """Inverse of geodetic_from_ned: (north, east, down) of a fix relative to home, m."""
     earth_radius = EARTH_RADIUS_M
     north = math.radians(lat_deg - home_lat_deg) * earth_radius
-    east = math.radians(lon_deg - home_lon_deg) * earth_radius * math.cos(math.radians(home_lat_deg))
+    east_radius = earth_radius * math.cos(math.radians(home_lat_deg))
+    east = math.radians(lon_deg - home_lon_deg) * east_radius
     return np.array([north, east, home_alt_m - alt_m])

@@ -8,8 +8,8 @@ kept. speed = None means "as fast as possible" (no waiting at all).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 SPIN_S = 0.0005  # the last half millisecond is waited by spinning: sleep() overshoots
 

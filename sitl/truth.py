@@ -15,9 +15,20 @@ import numpy as np
 from .model import layout
 from .model.kinematics import frame_angular
 from .model.model import StepResult
-from .model.packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_TETHER_ANGLE, OUT_TETHER_H,
-                            OUT_TETHER_TENSION, OUT_TETHER_V, R_AERO_POWER, R_BRAKE_POWER, R_MU,
-                            R_OMEGA, R_THRUST, R_TORQUE)
+from .model.packing import (
+    N_OUT_PER_ROTOR,
+    OUT_ROTOR,
+    OUT_TETHER_ANGLE,
+    OUT_TETHER_H,
+    OUT_TETHER_TENSION,
+    OUT_TETHER_V,
+    R_AERO_POWER,
+    R_BRAKE_POWER,
+    R_MU,
+    R_OMEGA,
+    R_THRUST,
+    R_TORQUE,
+)
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ import threading
 import time
 from pathlib import Path
 
-from mavlink_io.endpoint import free_udp_ports, port_is_free
+from mavlink_io.endpoint import free_udp_ports
 
 ROOT = Path(__file__).resolve().parents[1]
 PR_SET_PDEATHSIG = 1

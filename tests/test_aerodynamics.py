@@ -9,8 +9,15 @@ from sitl.model import layout
 from sitl.model.aerodynamics import element_load, polar
 from sitl.model.kinematics import blade_axes, frame_rotation
 from sitl.model.model import Model
-from sitl.model.packing import (N_OUT_PER_ROTOR, P_CHORD, P_HUB_RADIUS, P_RHO, R_INFLOW,
-                                R_THRUST, pack)
+from sitl.model.packing import (
+    N_OUT_PER_ROTOR,
+    P_CHORD,
+    P_HUB_RADIUS,
+    P_RHO,
+    R_INFLOW,
+    R_THRUST,
+    pack,
+)
 from sitl.model.states import random_states, representative_state
 
 

@@ -28,7 +28,7 @@ def chain(tmp_path_factory):
     target = gcs.wait_message("ATTITUDE_TARGET", lambda m: abs(
         conventions.euler_from_quaternion(m.q)[1] - math.radians(5.0)) < 1e-6, 10)
     gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [0.0, 0.0, 0.0, 0.0], 0, 0, 0, 0))
-    refusal = gcs.wait_message("STATUSTEXT", lambda m: "refused" in m.text, 10)
+    gcs.wait_message("STATUSTEXT", lambda m: "refused" in m.text, 10)  # raises if absent
     gcs.send(gcs.mav.command_long_encode(1, 1, 31000, 0, 0, 0, 0, 0, 0, 0, 0))
     ack = gcs.wait_message("COMMAND_ACK", timeout=10)
     attitude = gcs.wait_message("ATTITUDE", timeout=10)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs_tools.flight_log import log_info, read_records, recover
+from gcs_tools.flight_log import LogError, log_info, read_records, recover
 from tests.sitl_harness import ROOT, autogyro, start_autogyro
 
 JS = ROOT / "tests" / "mcap_js"
@@ -136,7 +136,7 @@ def test_sigkill_of_the_runner_leaves_a_recoverable_log(tmp_path, reliability):
     _wait_for_children_to_go(tmp_path)
     part = tmp_path / "smoke.mcap.part"
     assert part.exists() and not (tmp_path / "smoke.mcap").exists()
-    with pytest.raises(Exception):
+    with pytest.raises(LogError):
         log_info(part)  # unfinished: no summary
     result = recover(part)
     info = log_info(result.path)

@@ -24,7 +24,7 @@ async def _session(port: int) -> dict:
         await sdk.add_any_connection(f"udpin://127.0.0.1:{port}")
         system = await sdk.first_autopilot(timeout_s=20.0)
         assert system is not None, "MAVSDK found no autopilot"
-        async for euler in TelemetryAsync(system).subscribe_attitude_euler():
+        async for euler in TelemetryAsync(system).subscribe_attitude_euler():  # noqa: B007
             break
         param = ParamAsync(system)
         before = await param.get_param_float("KP_BETA")

@@ -10,8 +10,13 @@ import pytest
 from analysis.paper import MU_VALID_RANGE
 from gcs_tools.offline import SIGNALS, run_offline
 from gcs_tools.scenario import scenario_from_dict
-from sitl.model.equilibrium import (CONVERGED, INFEASIBLE, NOT_CONVERGED, PROFILE_POINTS,
-                                    solve_equilibria)
+from sitl.model.equilibrium import (
+    CONVERGED,
+    INFEASIBLE,
+    NOT_CONVERGED,
+    PROFILE_POINTS,
+    solve_equilibria,
+)
 from sitl.model.trim import trim
 
 

@@ -63,11 +63,12 @@ def test_qgroundcontrol_connect_sequence(flight):
     assert sorted(got) == list(range(N_PARAMS))
     for index in (0, 9, N_PARAMS - 1):  # QGC's re-reads by index
         station.send(station.mav.param_request_read_encode(1, 1, b"", index))
-        reread = station.wait_message("PARAM_VALUE", lambda m: m.param_index == index)
+        reread = station.wait_message("PARAM_VALUE", lambda m, i=index: m.param_index == i)
         assert mavlink_text(reread.param_id) == got[index]
     for mission_type in (0, 1, 2):  # mission, fence, rally
         station.send(station.mav.mission_request_list_encode(1, 1, mission_type))
-        count = station.wait_message("MISSION_COUNT", lambda m: m.mission_type == mission_type)
+        count = station.wait_message("MISSION_COUNT",
+                                     lambda m, kind=mission_type: m.mission_type == kind)
         assert count.count == 0
 
 

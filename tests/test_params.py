@@ -4,8 +4,14 @@ from dataclasses import FrozenInstanceError
 
 import pytest
 
-from sitl.model.params import (ParameterError, VehicleParams, describe_params, load_params,
-                               params_from_dict, params_to_dict)
+from sitl.model.params import (
+    ParameterError,
+    VehicleParams,
+    describe_params,
+    load_params,
+    params_from_dict,
+    params_to_dict,
+)
 
 
 def test_defaults_are_the_papers_table(params):

@@ -10,12 +10,30 @@ import pytest
 
 from mavlink_io.conventions import euler_from_model
 from sitl.model.kinematics import frame_rotation
-from sitl.sensors import (BARO_BITS, IMU_BITS, MAG_BITS, BarometerParams, GpsParams, ImuParams,
-                          ImuState, MagnetometerParams, ParameterError, SensorParams,
-                          SensorSchedule, SensorSuite, baro_sample, describe_sensor_params,
-                          gps_sample, imu_initial_state, imu_sample, isa_pressure_pa,
-                          isa_temperature_k, mag_sample, pressure_altitude,
-                          sensor_params_from_dict)
+from sitl.sensors import (
+    BARO_BITS,
+    IMU_BITS,
+    MAG_BITS,
+    BarometerParams,
+    GpsParams,
+    ImuParams,
+    ImuState,
+    MagnetometerParams,
+    ParameterError,
+    SensorParams,
+    SensorSchedule,
+    SensorSuite,
+    baro_sample,
+    describe_sensor_params,
+    gps_sample,
+    imu_initial_state,
+    imu_sample,
+    isa_pressure_pa,
+    isa_temperature_k,
+    mag_sample,
+    pressure_altitude,
+    sensor_params_from_dict,
+)
 from sitl.truth import Truth
 
 G = 9.81

@@ -29,8 +29,15 @@ import pytest
 import sympy as sp
 
 from sitl.model.model import Model
-from sitl.model.packing import (P_BLADE_MASS, P_FRAME_MASS, P_G, P_HUB_MASS, P_HUB_RADIUS,
-                                P_TIP_RADIUS, pack)
+from sitl.model.packing import (
+    P_BLADE_MASS,
+    P_FRAME_MASS,
+    P_G,
+    P_HUB_MASS,
+    P_HUB_RADIUS,
+    P_TIP_RADIUS,
+    pack,
+)
 from sitl.model.params import VehicleParams
 
 RTOL = 1e-9

@@ -343,8 +343,8 @@ def test_outputs_are_bitwise_independent_of_call_order():
 
 def _force_stiffness(l_p, z_c, h=1e-3):
     """d(Fx, Fz)/d(l_p, z_c) [N/m] of the force on C, by central differences."""
-    def force(l, z):
-        H, V, code = catenary_hv(l, z, *PARAMS)
+    def force(length, z):
+        H, V, code = catenary_hv(length, z, *PARAMS)
         assert code >= 0
         return np.array([-H, -V])
     return np.column_stack([

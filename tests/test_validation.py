@@ -1,4 +1,5 @@
-"""The docs/model.md §12 trend checks pass on rows that show the trends and fail on rows that do not."""
+"""The docs/model.md §12 trend checks pass on rows that show the trends and fail on rows that
+do not."""
 
 from analysis.validation import check_trends
 

@@ -5,7 +5,6 @@ reason, never a silent NaN. The shipped faults scenario runs through the real ch
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np

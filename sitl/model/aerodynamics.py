@@ -23,11 +23,35 @@ import numpy as np
 from numba import njit
 
 from .kinematics import axis, coordinate_index
-from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD1, P_CD2,
-                      P_CHORD, P_CN_MAX, P_HUB_RADIUS, P_LIFT_SLOPE, P_PITCH, P_RHO, P_STALL,
-                      P_STALL_WIDTH, P_TIP_RADIUS, P_WIND_PROFILE, P_WIND_REF_HEIGHT,
-                      P_WIND_SHEAR, P_WIND_Z0, R_AERO_POWER, R_HFORCE, R_INFLOW, R_MU,
-                      R_OMEGA, R_THRUST, R_TORQUE, WindProfile)
+from .packing import (
+    N_OUT_PER_ROTOR,
+    OUT_INFLOW_PASSES,
+    OUT_ROTOR,
+    P_CD0,
+    P_CD1,
+    P_CD2,
+    P_CHORD,
+    P_CN_MAX,
+    P_HUB_RADIUS,
+    P_LIFT_SLOPE,
+    P_PITCH,
+    P_RHO,
+    P_STALL,
+    P_STALL_WIDTH,
+    P_TIP_RADIUS,
+    P_WIND_PROFILE,
+    P_WIND_REF_HEIGHT,
+    P_WIND_SHEAR,
+    P_WIND_Z0,
+    R_AERO_POWER,
+    R_HFORCE,
+    R_INFLOW,
+    R_MU,
+    R_OMEGA,
+    R_THRUST,
+    R_TORQUE,
+    WindProfile,
+)
 from .vec3 import add, axpy, cross, dot, rows_transpose_times, scale, sub
 
 INFLOW_TAYLOR_STEP_M_S = 0.01  # see solve_inflow

@@ -16,10 +16,23 @@ from numba import njit
 from .aerodynamics import rotor_aero
 from .kinematics import all_blade_axes, coordinate_index, frame_angular
 from .mechanics import mass_and_bias_at
-from .packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
-                      OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
-                      P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
-                      R_BRAKE_POWER, ModelStatus)
+from .packing import (
+    N_OUT_PER_ROTOR,
+    OUT_ROTOR,
+    OUT_STATUS,
+    OUT_TETHER_ANGLE,
+    OUT_TETHER_H,
+    OUT_TETHER_REGIME,
+    OUT_TETHER_TENSION,
+    OUT_TETHER_V,
+    P_AERO_ON,
+    P_TETHER_EA,
+    P_TETHER_LENGTH,
+    P_TETHER_ON,
+    P_TETHER_WEIGHT,
+    R_BRAKE_POWER,
+    ModelStatus,
+)
 from .tether import CatenaryCode, catenary_hv, force_on_vehicle
 
 

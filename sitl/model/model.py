@@ -20,12 +20,18 @@ import numpy as np
 from . import layout
 from .aerodynamics import wind_profile_factor
 from .derivative import evaluate, generalized_forces
-from .integrator import (L_MAX_FLAP, L_MAX_ROTOR, L_MAX_TILT, L_MIN_ROTOR, N_LIMITS, Divergence,
-                         advance)
+from .integrator import (
+    L_MAX_FLAP,
+    L_MAX_ROTOR,
+    L_MAX_TILT,
+    L_MIN_ROTOR,
+    N_LIMITS,
+    Divergence,
+    advance,
+)
 from .kinematics import element_positions
 from .mechanics import mass_and_bias, momenta, potential_energy
-from .packing import (N_OUT, P_HUB_RADIUS, ModelStatus, PackedModel, output_names, pack,
-                      wind_vector)
+from .packing import N_OUT, P_HUB_RADIUS, ModelStatus, PackedModel, output_names, pack, wind_vector
 from .params import VehicleParams
 
 _STATUS_TEXT = {
@@ -86,7 +92,8 @@ class Model:
         return xdot, out, status
 
     def derivative(self, t: float, x, u, wind) -> np.ndarray:
-        """x_dot = f(t, x, u, wind); t is accepted for solver interfaces, the model is autonomous."""
+        """x_dot = f(t, x, u, wind); t is accepted for solver interfaces (the model is
+        autonomous)."""
         return self.evaluate(x, u, wind)[0]
 
     def outputs(self, x, u, wind) -> dict[str, float]:

@@ -1,7 +1,8 @@
 """Vehicle and environment parameters: frozen dataclasses, loadable from TOML, validated on load.
 
 Every field carries its unit, its allowed range and its provenance in `field(metadata=...)`:
-"paper" (Table 1 or the text of Noboni & Das 2026), "assumed" (the original design notes fix a default the paper
+"paper" (Table 1 or the text of Noboni & Das 2026), "assumed" (the original design notes fix a
+default the paper
 omits) or "calibrated" (fitted to the paper's published results, see docs/calibration.md).
 Angles are stored in degrees where a person types them (TOML) and converted once when packed.
 """
@@ -10,9 +11,10 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 
 class ParameterError(ValueError):

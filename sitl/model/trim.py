@@ -1,6 +1,7 @@
 """Trim: put the vehicle near its equilibrium for a pitch reference, wind and tether length.
 
-What it solves (a quasi-static trim, docs/model.md §12's "one rotor time-marched" idea for all four):
+What it solves (a quasi-static trim, docs/model.md §12.1's "one rotor time-marched" idea for
+all four):
 1. Rotors. In uniform wind the rotor loads do not depend on where the vehicle is, only on its
    attitude (under a wind profile, on its height too: see 3). So the frame is held at
    (xi, beta, chi) = (0, beta_r, wind heading) and the 52-state
@@ -31,9 +32,9 @@ import numpy as np
 
 from . import layout
 from .model import Model
+from .packing import wind_vector
 from .params import VehicleParams
 from .tether import CatenaryCode, catenary_geometry, solve_catenary
-from .packing import wind_vector
 
 SPIN_UP_CHUNK_S = 10.0
 MAX_SPIN_UP_S = 600.0

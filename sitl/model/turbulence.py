@@ -93,7 +93,8 @@ def gust_along_wind(filters: DrydenDiscrete, state: np.ndarray) -> np.ndarray:
     return np.array([state[0], filters.out @ state[1:3], filters.out @ state[3:5]])
 
 
-def gust_vector(filters: DrydenDiscrete, state: np.ndarray, wind_direction_deg: float) -> np.ndarray:
+def gust_vector(filters: DrydenDiscrete, state: np.ndarray,
+                wind_direction_deg: float) -> np.ndarray:
     """The gust in the model's inertial frame (X, Y horizontal, Z up)."""
     u, v, w = gust_along_wind(filters, state)
     heading = math.radians(wind_direction_deg)

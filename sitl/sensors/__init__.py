@@ -8,11 +8,22 @@ registered in `registry.py` on their schedule and returns a `SensorFrame` plus t
 
 from mavlink_io.sensors import BARO_BITS, IMU_BITS, MAG_BITS
 
-from .barometer import (BaroReading, baro_sample, isa_pressure_pa, isa_temperature_k,
-                        pressure_altitude)
+from .barometer import (
+                        BaroReading,
+                        baro_sample,
+                        isa_pressure_pa,
+                        isa_temperature_k,
+                        pressure_altitude,
+)
 from .gps import GpsReading, gps_sample
-from .imu import (ImuReading, ImuState, body_rate_frd, imu_initial_state, imu_sample,
-                  specific_force_frd)
+from .imu import (
+                        ImuReading,
+                        ImuState,
+                        body_rate_frd,
+                        imu_initial_state,
+                        imu_sample,
+                        specific_force_frd,
+)
 from .magnetometer import MagReading, mag_sample, ned_to_frd
 from .params import BarometerParams, GpsParams, ImuParams, MagnetometerParams, ParameterError
 from .registry import SensorParams, describe_sensor_params, sensor_params_from_dict

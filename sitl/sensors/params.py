@@ -17,7 +17,7 @@ Default part classes (typical datasheet values, not a specific unit's calibratio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from typing import Any
 
 from sitl.model.params import ParameterError, check_value

@@ -9,8 +9,9 @@ entry here, and its `SensorSpec` there.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -20,8 +21,7 @@ from .barometer import baro_sample
 from .gps import gps_sample
 from .imu import imu_initial_state, imu_sample
 from .magnetometer import mag_sample
-from .params import (BarometerParams, GpsParams, ImuParams, MagnetometerParams,
-                     ParameterError)
+from .params import BarometerParams, GpsParams, ImuParams, MagnetometerParams, ParameterError
 
 
 @dataclass(frozen=True)

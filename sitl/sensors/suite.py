@@ -6,8 +6,9 @@ only when due), so the same seed and the same truths give bitwise the same frame
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
