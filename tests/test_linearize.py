@@ -83,7 +83,7 @@ def test_paper_gains_damp_a_one_minute_oscillation(at_five_degrees):
     _, model, _ = at_five_degrees
     a_cl, names = lin.closed_loop(model)
     slow = [m for m in lin.modes(a_cl, names) if 40.0 < m.period_s < 80.0]
-    assert any(m.damping_ratio > 0.0 and m.name in {"lateral pendulum", "yaw"} for m in slow)
+    assert any(m.damping_ratio > 0.0 and "yaw" in m.name for m in slow), slow
     assert np.linalg.eigvals(a_cl).real.max() < 0.0
 
 
