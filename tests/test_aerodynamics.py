@@ -54,16 +54,16 @@ def test_element_load_derivative_matches_finite_difference(p):
     for wy, wz in [(-40.0, 1.0), (-10.0, 3.0), (5.0, 1.0), (-3.0, -4.0)]:
         for sigma in (1.0, -1.0):
             k = 0.02
-            plus = np.array(element_load(sigma * wy, wz + 1e-5, sigma, k, p))
-            minus = np.array(element_load(sigma * wy, wz - 1e-5, sigma, k, p))
+            plus = np.array(element_load(sigma * wy, wz + 1e-5, sigma, k, 1.0, p))
+            minus = np.array(element_load(sigma * wy, wz - 1e-5, sigma, k, 1.0, p))
             fd = (plus[:4] - minus[:4]) / 2e-5
-            np.testing.assert_allclose(element_load(sigma * wy, wz, sigma, k, p)[2:], fd,
+            np.testing.assert_allclose(element_load(sigma * wy, wz, sigma, k, 1.0, p)[2:], fd,
                                        rtol=1e-5, atol=1e-9)
 
 
 def test_mirrored_element_sees_the_same_airfoil(p):
-    fy, fz = element_load(-40.0, 1.0, 1.0, 0.02, p)[:2]
-    fy_m, fz_m = element_load(40.0, 1.0, -1.0, 0.02, p)[:2]
+    fy, fz = element_load(-40.0, 1.0, 1.0, 0.02, 1.0, p)[:2]
+    fy_m, fz_m = element_load(40.0, 1.0, -1.0, 0.02, 1.0, p)[:2]
     assert fz_m == pytest.approx(fz) and fy_m == pytest.approx(-fy)
     assert fz > 0.0  # upflow through a turning blade lifts it
 
@@ -128,8 +128,8 @@ def test_one_pass_inflow_equals_the_fully_converged_one(model, rng):
             results = []
             for taylor_step in (0.01, 1e-12):
                 sums, elem_f = np.empty((4, 12)), np.empty((4, 10, 6))
-                v, passes = solve_inflow(w0y, w0z, ct, sigma, k_elem, s, 4, seed, v_par,
-                                         v_perp, p, sums, elem_f, taylor_step)
+                v, passes = solve_inflow(w0y, w0z, ct, sigma, k_elem, np.ones(len(s)), s, 4,
+                                         seed, v_par, v_perp, p, sums, elem_f, taylor_step)
                 results.append((v, passes, sums[:, :4].copy()))
             (v1, passes1, loads1), (v2, passes2, loads2) = results
             assert passes2 > passes1 >= 1

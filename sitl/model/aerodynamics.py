@@ -24,10 +24,10 @@ from numba import njit
 
 from .kinematics import axis, coordinate_index
 from .packing import (N_OUT_PER_ROTOR, OUT_INFLOW_PASSES, OUT_ROTOR, P_CD0, P_CD1, P_CD2,
-                      P_CHORD, P_CN_MAX, P_HUB_RADIUS, P_LIFT_SLOPE, P_PITCH, P_RHO, P_STALL,
-                      P_STALL_WIDTH, P_TIP_RADIUS, P_WIND_PROFILE, P_WIND_REF_HEIGHT,
-                      P_WIND_SHEAR, P_WIND_Z0, R_AERO_POWER, R_HFORCE, R_INFLOW, R_MU,
-                      R_OMEGA, R_THRUST, R_TORQUE, WindProfile)
+                      P_CHORD, P_CN_MAX, P_DRAG_AREA, P_HUB_RADIUS, P_LIFT_SLOPE, P_PITCH, P_RHO,
+                      P_STALL, P_STALL_WIDTH, P_TIP_LOSS, P_TIP_RADIUS, P_WIND_PROFILE,
+                      P_WIND_REF_HEIGHT, P_WIND_SHEAR, P_WIND_Z0, R_AERO_POWER, R_HFORCE,
+                      R_INFLOW, R_MU, R_OMEGA, R_THRUST, R_TORQUE, WindProfile)
 from .vec3 import add, axpy, cross, dot, rows_transpose_times, scale, sub
 
 INFLOW_TAYLOR_STEP_M_S = 0.01  # see solve_inflow
@@ -109,11 +109,12 @@ def polar(alpha, p):
 
 
 @njit(cache=True, fastmath=True)
-def element_load(wy, wz, sigma, k_elem, p):
+def element_load(wy, wz, sigma, k_elem, lift_w, p):
     """(F_y, F_z, dF_y, dF_z, d2F_y, d2F_z) on one element in blade axes, derivatives in w_z.
 
     wy, wz: air velocity relative to the element on y_b, z_b (before mirroring);
-    k_elem = rho c ds / 2. Lift is normal to (wy, wz), drag along it.
+    k_elem = rho c ds / 2; lift_w the share of the element's lift kept (tip loss: 1 inboard of
+    the effective radius B R, 0 outboard). Lift is normal to (wy, wz), drag along it.
     """
     y = sigma * wy
     u2 = y * y + wz * wz
@@ -127,6 +128,8 @@ def element_load(wy, wz, sigma, k_elem, p):
     elif alpha <= -math.pi:
         alpha += 2.0 * math.pi
     cl, cd, dcl, dcd, d2cl, d2cd = polar(alpha, p)
+    if lift_w != 1.0:
+        cl, dcl, d2cl = lift_w * cl, lift_w * dcl, lift_w * d2cl
     # Derivatives along w_z of u, phi and the coefficients.
     inv_u2 = 1.0 / u2
     du = wz / u
@@ -153,7 +156,8 @@ def element_load(wy, wz, sigma, k_elem, p):
 
 
 @njit(cache=True)
-def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, sums, elem_f):
+def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s, n_blades, p, sums,
+                  elem_f):
     """Loads at inflow v and their first two derivatives in v.
 
     Returns (T, dT/dv, d2T/dv2) of the thrust along z2. Fills sums[n, 0:12]: for each of
@@ -170,7 +174,7 @@ def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p, su
         acc = sums[n]
         acc[:] = 0.0
         for e in range(n_el):
-            f = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], p)
+            f = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], lift_w[e], p)
             s = elem_s[e]
             for order in range(3):
                 fy, fz = f[2 * order], f[2 * order + 1]
@@ -252,7 +256,8 @@ def _shift_loads(dv, cos_theta, n_blades, sums, elem_f):
 
 
 @njit(cache=True)
-def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v_par, v_perp,
+def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s, n_blades, v_seed, v_par,
+                 v_perp,
                  p, sums, elem_f, taylor_step):
     """Uniform induced velocity v_i (m/s) and the number of element passes it took.
 
@@ -269,7 +274,8 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
     lo, hi = -math.inf, math.inf
     v = v_seed
     for it in range(1, INFLOW_MAX_PASSES + 1):
-        t, dt, d2t = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, p,
+        t, dt, d2t = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s,
+                                   n_blades, p,
                                    sums, elem_f)
         if rho_area == 0.0:
             return 0.0, it
@@ -291,6 +297,36 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed, v
             v_new = v + (1.0 + 2.0 * abs(v)) * (1.0 if g > 0.0 else -1.0)
         v = v_new
     return v, -INFLOW_MAX_PASSES
+
+
+@njit(cache=True)
+def tip_loss_weights(elem_s, p):
+    """Per element, the share of its span inboard of Prandtl's effective radius B R (the lift
+    outboard is lost); all ones without tip loss (B = 1)."""
+    n_el = elem_s.shape[0]
+    weights = np.ones(n_el)
+    b_radius = p[P_TIP_LOSS] * p[P_TIP_RADIUS]
+    if p[P_TIP_LOSS] >= 1.0:
+        return weights
+    width = 2.0 * elem_s[0]  # equal elements from the hinge
+    for e in range(n_el):
+        inner = p[P_HUB_RADIUS] + elem_s[e] - 0.5 * width
+        weights[e] = min(1.0, max(0.0, (b_radius - inner) / width))
+    return weights
+
+
+@njit(cache=True)
+def parasite_drag(q, qd, wind, p, gen_force):
+    """Adds the frame and hub drag 0.5 rho C_D S |w| w at C (w: the air relative to C) to
+    gen_force[0:3]; C is where the force acts, so it has no moment."""
+    mean = (wind[0], wind[1], wind[2])
+    air = scale(mean, wind_profile_factor(q[2], p))
+    if wind.shape[0] == 6:
+        air = add(air, (wind[3], wind[4], wind[5]))
+    w = sub(air, (qd[0], qd[1], qd[2]))
+    k = 0.5 * p[P_RHO] * p[P_DRAG_AREA] * math.sqrt(dot(w, w))
+    for r in range(3):
+        gen_force[r] += k * w[r]
 
 
 @njit(cache=True)
@@ -353,7 +389,8 @@ def rotor_aero(i, z_c, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, 
     sums = np.empty((n_blades, 12))
     elem_f = np.empty((n_blades, elem_force.shape[1], 6))
     v_seed = seed_inflow(qd[kp], v_par, v_perp, n_blades, p)
-    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, elem_s, n_blades, v_seed,
+    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem,
+                               tip_loss_weights(elem_s, p), elem_s, n_blades, v_seed,
                                v_par, v_perp, p, sums, elem_f, INFLOW_TAYLOR_STEP_M_S)
     out[OUT_INFLOW_PASSES] += abs(passes)
 

@@ -13,13 +13,13 @@ import math
 import numpy as np
 from numba import njit
 
-from .aerodynamics import rotor_aero
+from .aerodynamics import parasite_drag, rotor_aero
 from .kinematics import all_blade_axes, coordinate_index, frame_angular
 from .mechanics import mass_and_bias_at
 from .packing import (N_OUT_PER_ROTOR, OUT_ROTOR, OUT_STATUS, OUT_TETHER_ANGLE,
                       OUT_TETHER_H, OUT_TETHER_REGIME, OUT_TETHER_TENSION, OUT_TETHER_V,
-                      P_AERO_ON, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON, P_TETHER_WEIGHT,
-                      R_BRAKE_POWER, ModelStatus)
+                      P_AERO_ON, P_DRAG_AREA, P_TETHER_EA, P_TETHER_LENGTH, P_TETHER_ON,
+                      P_TETHER_WEIGHT, R_BRAKE_POWER, ModelStatus)
 from .tether import CatenaryCode, catenary_hv, force_on_vehicle
 
 
@@ -91,6 +91,8 @@ def generalized_forces_at(x, u, wind, p, hub_pos, spin, elem_s, elem_ds, n_blade
                 status = ModelStatus.INFLOW_NOT_CONVERGED
         else:
             out[base] = spin[i] * qd[kp]
+    if p[P_AERO_ON] != 0.0 and p[P_DRAG_AREA] > 0.0:
+        parasite_drag(q, qd, wind, p, q_aero)
     if p[P_TETHER_ON] != 0.0:
         tether_status = tether_force(q, p, q_tether, out)
         if tether_status != ModelStatus.OK:

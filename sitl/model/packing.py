@@ -19,7 +19,8 @@ from .params import WIND_PROFILES, VehicleParams
 (P_FRAME_MASS, P_HUB_MASS, P_HUB_RADIUS, P_BLADE_MASS, P_TIP_RADIUS, P_CHORD, P_PITCH,
  P_RHO, P_G, P_LIFT_SLOPE, P_CD0, P_CD1, P_CD2, P_STALL, P_STALL_WIDTH, P_CN_MAX,
  P_TETHER_LENGTH, P_TETHER_WEIGHT, P_TETHER_EA, P_AERO_ON, P_TETHER_ON,
- P_WIND_PROFILE, P_WIND_REF_HEIGHT, P_WIND_SHEAR, P_WIND_Z0, N_P) = range(26)
+ P_WIND_PROFILE, P_WIND_REF_HEIGHT, P_WIND_SHEAR, P_WIND_Z0, P_DRAG_AREA, P_TIP_LOSS,
+ N_P) = range(28)
 
 
 class WindProfile(IntEnum):
@@ -106,6 +107,12 @@ def blade_elements(hinge_radius_m: float, tip_radius_m: float, n: int):
     return s, ds
 
 
+def aerodynamic_widths(hinge_radius_m: float, elem_s, elem_ds, cutout_radius_m: float):
+    """Each element's span outboard of the root cut-out (its loads keep their mid-point)."""
+    inner = hinge_radius_m + elem_s - 0.5 * elem_ds
+    return np.clip(inner + elem_ds - np.maximum(inner, cutout_radius_m), 0.0, elem_ds)
+
+
 def pack(params: VehicleParams, *, aero: bool = True, tether: bool = True,
          free: np.ndarray | None = None) -> PackedModel:
     """Packs parameters for the kernels; `aero`/`tether` switch those forces off for tests."""
@@ -134,8 +141,13 @@ def pack(params: VehicleParams, *, aero: bool = True, tether: bool = True,
     p[P_WIND_REF_HEIGHT] = e.wind_reference_height_m
     p[P_WIND_SHEAR] = e.wind_shear_exponent
     p[P_WIND_Z0] = e.wind_roughness_length_m
+    p[P_DRAG_AREA] = a.parasite_drag_area_m2
+    p[P_TIP_LOSS] = r.tip_loss_factor
     hubs = hub_positions(a.hub_spacing_m, a.hub_height_m)
     elem_s, elem_ds = blade_elements(a.hub_radius_m, r.tip_radius_m, r.elements_per_blade)
+    if r.root_cutout_fraction > 0.0:
+        elem_ds = aerodynamic_widths(a.hub_radius_m, elem_s, elem_ds,
+                                     r.root_cutout_fraction * r.tip_radius_m)
     n_q = layout.N_Q
     free = np.ones(n_q) if free is None else np.asarray(free, dtype=float)
     if free.shape != (n_q,):

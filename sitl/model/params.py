@@ -46,6 +46,9 @@ class AirframeParams:
                                   "distance l between opposite hub centres [assumed: hub layout]")
     hub_height_m: float = parameter(0.03048, "m", -10.0, 10.0, "paper",
                                  "height d of the hub centres above C along z2")
+    parasite_drag_area_m2: float = parameter(0.0, "m^2", 0.0, 10.0, "assumed",
+                                             "drag area C_D S of frame and hubs, acting at C "
+                                             "(0: left out, as the paper does)")
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,12 @@ class RotorParams:
                                          "`autogyro calibrate` on 2026-12-14 (see chord_m)")
     elements_per_blade: int = parameter(10, "-", 1, 100, "paper",
                                      "spanwise blade elements used by the BEMT")
+    tip_loss_factor: float = parameter(1.0, "-", 0.8, 1.0, "assumed",
+                                       "Prandtl's effective radius B: no lift outboard of B R "
+                                       "(1: no tip loss, the paper's model)")
+    root_cutout_fraction: float = parameter(0.0, "-", 0.0, 0.6, "assumed",
+                                            "radius / R inside which the blade has no "
+                                            "aerodynamic section (0: none)")
 
 
 @dataclass(frozen=True)
