@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from flight_controller.attitude import AttitudeGains, Integrators, control
-from sitl.model.params import ParameterError
+from flight_controller.attitude import AttitudeGains, GainError, Integrators, control
 
 GAINS = AttitudeGains()
 DEG = math.pi / 180.0
@@ -97,5 +96,5 @@ def test_integrator_never_exceeds_the_torque_span():
 
 
 def test_inconsistent_limits_are_refused():
-    with pytest.raises(ParameterError, match="u_min_nm = 0.0 must be below u_max_nm = -0.5"):
+    with pytest.raises(GainError, match="u_min_nm = 0.0 must be below u_max_nm = -0.5"):
         AttitudeGains(u_min_nm=0.0, u_max_nm=-0.5)
