@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 from pathlib import Path
@@ -175,7 +176,9 @@ def main(argv=None) -> int:
              "reference_deg": np.degrees(fc.autopilot.reference_rad).tolist(),
              "parameters": {name: fc.face.params.get(name)
                             for name in fc.face.params.own_names},
-             "sim_parameters": dict(fc.relay.values), "warnings": fc.warnings,
+             "sim_parameters": {name: value if math.isfinite(value) else None
+                                for name, value in fc.relay.values.items()},
+             "warnings": fc.warnings,
              "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
              if periods.size else None,
              "control_period_mean_ms": float(periods.mean() * 1e3) if periods.size else None,

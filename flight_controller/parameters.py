@@ -98,6 +98,7 @@ class ParameterTable:
 
     @property
     def relayed_names(self) -> list[str]:
+        """The SITL's, listed after the own ones (NaN until the SITL has told them)."""
         relay = getattr(self.fc.face, "relay", None)
         return relay.names if relay is not None else []
 

@@ -28,6 +28,10 @@ ROTOR_NAMES = ("A", "B", "D", "E")  # u_1..u_4 act on these, in this order
 ROTOR_RPM_NAMES = tuple(f"RPM_{r}" for r in ROTOR_NAMES)  # the tachometers' NAMED_VALUE_FLOATs
 TETHER_TENSION_NAME = "TETHER_T"  # the load cell at C, N
 TRIM_BRAKE_NAMES = tuple(f"TRIM_U{i}" for i in range(1, 5))  # the trim's steady u_1..u_4, Nm
+# The SITL's parameters (its truth port and HIL link serve them; the flight controller lists
+# them after its own, so their count never changes): name -> allowed range.
+SIM_PARAMETERS = {"SIM_WIND_SPD": (0.0, 60.0),  # mean wind speed, m/s
+                  "SIM_WIND_DIR": (-360.0, 360.0)}  # where it comes FROM, deg from north
 HOME = (28.6024, -81.2001, 30.0)  # the anchor: lat deg, lon deg, alt m AMSL (UCF, Orlando)
 
 # --- the HIL link -----------------------------------------------------------------------------

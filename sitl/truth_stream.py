@@ -22,12 +22,12 @@ from dataclasses import dataclass
 from mavlink_io import conventions
 from mavlink_io.conventions import model_direction_deg, wind_from_direction_deg
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink
-from mavlink_io.identity import HOME
+from mavlink_io.identity import HOME, SIM_PARAMETERS
 from mavlink_io.parameters import ParameterServer
 
 from .truth import Truth
 
-SIM_PARAMS = {"SIM_WIND_SPD": (0.0, 60.0), "SIM_WIND_DIR": (-360.0, 360.0)}
+SIM_PARAMS = SIM_PARAMETERS  # names and ranges, defined with the other identities
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from mavlink_io import conventions
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
-N_PARAMS = 16
+N_PARAMS = 18  # 16 own, the SITL's 2 relayed (listed from the start)
 
 
 class Station:
