@@ -1,0 +1,42 @@
+"""Ctrl-C during a run: exit 130, `outcome: interrupted`, the summary and figures of what was
+flown, and the checks judged only where their windows were flown to the end: a window not
+reached, or reached only in part (0-120 s after 80 s of flight), is `not reached`, neither a
+pass nor a failure. (A chain run interrupted the same way: tests/test_readme_commands.py.)"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_ctrl_c_offline(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "run",
+                             str(ROOT / "scenarios" / "smoke.toml"), "--offline", "--out",
+                             str(tmp_path)], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 600
+    for line in proc.stderr:  # the progress lines, a tenth of the run apart
+        flown = re.match(r"\s+(\d+)/120 s", line)
+        if (flown and int(flown.group(1)) >= 72) or time.monotonic() > deadline:
+            break
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, out + err
+    assert "Traceback" not in err and "outcome: interrupted" in out
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["outcome"] == "interrupted" and summary["passed"] is False
+    checks = {c["name"]: c for c in summary["checks"]}
+    assert checks["beta holds 4.5 deg from trim"]["passed"] is True  # 0-60 s: flown
+    for name in ("beta reaches 5 deg", "roll and yaw stay small"):  # 100-120 s, 0-120 s
+        assert checks[name]["passed"] is None and checks[name]["reached"] is False
+        assert 72.0 <= checks[name]["flown_to_s"] < 120.0
+    assert out.count("NOT REACHED") == 2 and "FAIL" not in out
+    assert (tmp_path / "attitude_control.png").stat().st_size > 1000
