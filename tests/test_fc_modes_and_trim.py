@@ -130,3 +130,29 @@ def test_commands_select_modes_and_refuse_unknown_ones(fc_factory, with_hold):
                                                0, 0, 0, 0, 0)
     fc.face.handle(_decoded(msg, 255, 190), ("127.0.0.1", 1))  # for system 2: not for us
     assert len(acks) == before and fc.autopilot.mode is HOLD
+
+
+def test_qgroundcontrols_standard_modes_requests_are_answered(fc_factory, with_hold):
+    """QGroundControl's StandardModes: REQUEST_MESSAGE 435 for index 1, then the next, until
+    mode_index reaches number_modes; each ACCEPTED and answered by one AVAILABLE_MODES."""
+    fc = fc_factory()
+    sent = []
+    fc.face.link.send = lambda msg, address=None: sent.append(msg)
+    names, index = [], 1
+    while True:
+        msg = fc.face.link.mav.command_long_encode(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                   mode_protocol.MSG_ID_AVAILABLE_MODES, index,
+                                                   0, 0, 0, 0, 0)
+        fc.face.handle(_decoded(msg, 255, 190), ("127.0.0.1", 1))
+        ack, mode = sent[-2:]
+        assert ack.result == mavlink.MAV_RESULT_ACCEPTED and mode.mode_index == index
+        names.append(mode.mode_name)
+        if mode.mode_index >= mode.number_modes:
+            break
+        index += 1
+    assert names == ["ATTITUDE", "HOLD"]
+    msg = fc.face.link.mav.command_long_encode(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 3, 0, 0,
+                                               0, 0, 0)
+    fc.face.handle(_decoded(msg, 255, 190), ("127.0.0.1", 1))
+    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no third mode
