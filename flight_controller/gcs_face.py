@@ -9,9 +9,9 @@ HEARTBEATs (at most 8), at wall-clock rates (telemetry is for people and station
 the simulation speed), each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz
 (the GEOFENCE bit healthy: no fence, none breached), ATTITUDE 50 Hz (the estimate; body rates
 are the gyro minus the EKF's bias), ATTITUDE_TARGET 10 Hz and at once on a new target (the
-active reference),
-GLOBAL_POSITION_INT, LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT (rotor speeds, tether
-tension, torques, regenerated power) 5 Hz, GPS_RAW_INT and EXTENDED_SYS_STATE 1 Hz;
+active reference), GLOBAL_POSITION_INT, LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT
+(rotor speeds, tether tension, torques, regenerated power) 5 Hz, GPS_RAW_INT and
+EXTENDED_SYS_STATE 1 Hz;
 HOME_POSITION, AUTOPILOT_VERSION, AVAILABLE_MODES and CURRENT_MODE on request
 (REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES). Only messages for this system (or for all,
 0) are taken: vehicles sharing a station port are told apart by system id.
@@ -95,11 +95,10 @@ class GroundStationFace:
         self._text_second, self._texts_this_second = -1, 0
         self.dropped_statustexts = 0
 
-    def _send(self, msg, exclude=None) -> None:
+    def _send(self, msg) -> None:
         buf = self.link.pack(msg)
         for address in self.targets:
-            if address != exclude:
-                self.link.send_bytes(buf, address)
+            self.link.send_bytes(buf, address)
 
     def _for_us(self, msg) -> bool:
         return msg.target_system in (0, self.system_id)
