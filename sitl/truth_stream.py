@@ -43,7 +43,8 @@ class StreamRates:
 class SimParameters:
     """The SIM_* table (a mavlink_io.parameters.ParameterTable)."""
 
-    def __init__(self, wind_speed: float, wind_direction_deg: float, wind_shear: float):
+    def __init__(self, wind_speed: float, wind_direction_deg: float,
+                 wind_shear: float = 1.0 / 7.0):
         self.values = {"SIM_WIND_SPD": wind_speed,
                        "SIM_WIND_DIR": wind_from_direction_deg(wind_direction_deg),
                        "SIM_WIND_SHEAR": wind_shear}
