@@ -33,6 +33,7 @@ from sitl.model.trim import Trim, trim
 from sitl.model.turbulence import WindField
 
 from .actions import ACTIONS
+from .interrupt import deferred_interrupt
 from .scenario import Scenario
 
 ROTORS = layout.ROTOR_NAMES
@@ -83,6 +84,11 @@ def run_offline(scenario: Scenario,
     """Trims at the initial reference and flies the scenario; progress(t, beta_deg) is called
     about every simulated second. A divergence or Ctrl-C ends the run early and is returned
     (with what was flown), not raised."""
+    with deferred_interrupt() as interrupted:
+        return _fly(scenario, progress, interrupted)
+
+
+def _fly(scenario: Scenario, progress, interrupted: Callable[[], bool]) -> RunResult:
     params = scenario.params
     start = trim(params, scenario.beta_ref_deg, dt=scenario.dt_s)
     model = Model(params)
@@ -105,9 +111,10 @@ def run_offline(scenario: Scenario,
     field = WindField(env_p.turbulence_sigma_m_per_s, env_p.turbulence_length_m, control_dt,
                       np.random.default_rng([scenario.seed, 1]),
                       split_gust=env_p.wind_profile != "uniform")
-    interrupted = False
     try:
         for tick in range(n_ticks):
+            if interrupted():
+                break
             t = tick * control_dt
             while pending and pending[0].t_s <= t + 1e-9:
                 env.apply(pending.pop(0).changes)
@@ -127,8 +134,12 @@ def run_offline(scenario: Scenario,
                 rows.append(_row((tick + 1) * control_dt, x, applied, out, env))
             if progress and (tick + 1) % progress_every == 0:
                 progress((tick + 1) * control_dt, math.degrees(x[layout.BETA]))
-    except KeyboardInterrupt:
-        interrupted = True
+    except KeyboardInterrupt:  # off the main thread, where Ctrl-C cannot be deferred
+        return _result(rows, start, divergence, x, True)
+    return _result(rows, start, divergence, x, interrupted())
+
+
+def _result(rows, start, divergence, x, interrupted: bool) -> RunResult:
     table = np.array(rows)
     series = {name: table[:, k] for k, name in enumerate(SIGNALS)}
     return RunResult(series, start, divergence, x, interrupted)

@@ -6,6 +6,7 @@ import time
 
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
+from tests.timing import assert_control_rate_holds
 
 FLOOD_S = 6.0
 SETTLE_S = 15.0  # the estimator settles in about 10 s
@@ -33,7 +34,4 @@ def test_control_period_p99_under_a_flood(tmp_path):
     rate = sent / FLOOD_S
     result = json.loads(stats.read_text())
     assert rate > 2000 and replies > 0.5 * sent  # a real flood, and it was served
-    # the rate holds (100 Hz on the 250 Hz sensor grid: periods of 8 or 12 ms); jitter of at
-    # most one sensor period beyond that on this 2-core machine with three busy processes
-    assert abs(result["control_period_mean_ms"] - 10.0) < 0.1
-    assert result["control_period_p99_ms"] < 16.5
+    assert_control_rate_holds(result)

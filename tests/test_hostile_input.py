@@ -16,6 +16,7 @@ from mavlink_io.endpoint import MavlinkEndpoint
 from tests.faults.hostile import KINDS, HostileStream
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
+from tests.timing import assert_control_rate_holds
 
 PER_PORT = 2500
 RATE_PER_S = 1500  # all ports together
@@ -74,10 +75,7 @@ def test_nothing_crashes(attacked):
 def test_lockstep_and_control_rate_hold(attacked):
     sitl, fc = attacked["sitl"], attacked["fc"]
     assert sitl["lockstep_losses"] == 0 and sitl["steps"] == 8000
-    # the rate holds (100 Hz on the 250 Hz sensor grid: periods of 8 or 12 ms); jitter of at
-    # most one sensor period beyond that on this 2-core machine with four busy processes
-    assert abs(fc["control_period_mean_ms"] - 10.0) < 0.1
-    assert fc["control_period_p99_ms"] < 16.5
+    assert_control_rate_holds(fc)
 
 
 def test_settings_and_flight_unchanged(attacked):
