@@ -27,6 +27,7 @@ def _state():
     return x
 
 
+@pytest.mark.slow
 def test_frame_drag_is_half_rho_cds_w_squared_at_c(model):
     dragged = Model(_with("airframe", parasite_drag_area_m2=0.5))
     x, u, wind = _state(), np.zeros(4), wind_vector(10.0, 20.0)

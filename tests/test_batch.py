@@ -15,6 +15,8 @@ import pytest
 from tests.dask_cluster import local_cluster
 from tests.test_batch_report import validate_junit
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ROOT / "tests" / "scenarios" / "short.toml"
 IMPOSSIBLE = '''name = "impossible"

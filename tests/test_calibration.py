@@ -24,6 +24,7 @@ def default_blade(params):
                             pool, betas_extra=())[0]
 
 
+@pytest.mark.slow
 def test_defaults_hit_the_paper_mu_within_the_goal(default_blade):
     assert not default_blade.failure
     assert np.all(np.abs(default_blade.residuals) <= MU_GOAL), default_blade.residuals

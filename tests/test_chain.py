@@ -12,6 +12,8 @@ from mavlink_io import conventions
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 
 @pytest.fixture(scope="module")
 def chain(tmp_path_factory):

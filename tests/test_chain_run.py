@@ -16,6 +16,8 @@ import pytest
 from gcs_tools.flight_log import LogError, log_info, read_records, recover
 from tests.sitl_harness import ROOT, autogyro, start_autogyro
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 JS = ROOT / "tests" / "mcap_js"
 REQUIRED_TOPICS = ("/truth", "/estimate", "/controller", "/events", "/scene/transforms",
                    "/scene/vehicle", "/mavlink/raw/gcs/rx", "/mavlink/raw/gcs/tx",

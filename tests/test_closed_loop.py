@@ -15,6 +15,7 @@ def run():
     return run_offline(scenario)
 
 
+@pytest.mark.slow
 def test_holds_beta_from_trim(run):
     assert run.divergence is None
     error = run.timeseries["beta_error_deg"]

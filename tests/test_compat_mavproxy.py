@@ -19,8 +19,9 @@ from tests.sitl_harness import ROOT, finish, free_ports, start_fc, start_sitl
 
 _BESIDE = Path(sys.executable).parent / "mavproxy.py"  # a venv's scripts need not be on PATH
 MAVPROXY = str(_BESIDE) if _BESIDE.exists() else shutil.which("mavproxy.py")
-pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed "
-                                "(the README's test command installs it)")
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed "
+                                 "(the README's test command installs it)")]
 
 COMMANDS = [(8, "param fetch"), (4, "param show KP_BETA"), (0, "param set KP_BETA 95"),
             (2, "param show KP_BETA"), (0, "param set SIM_WIND_SPD 11"),

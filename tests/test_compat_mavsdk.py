@@ -9,6 +9,8 @@ import pytest
 
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 mavsdk = pytest.importorskip("mavsdk.asyncio", reason="MAVSDK 4.x is not installed")
 
 

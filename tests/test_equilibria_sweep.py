@@ -54,6 +54,7 @@ def local_points():
     return run_local(SMALL, _params(), workers=1)
 
 
+@pytest.mark.slow
 def test_csv_has_units_and_blanks_for_failures(tmp_path, capsys):
     out = tmp_path / "eq"
     rc = autogyro(["equilibria", "--beta", "4.5,20", "--wind", "10", "--tether", "1000",
@@ -81,6 +82,7 @@ def cluster(tmp_path):
         yield address
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_local_results(cluster, local_points):
     start = time.perf_counter()
     remote = run_dask(SMALL, _params(), cluster)

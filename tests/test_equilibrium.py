@@ -78,6 +78,7 @@ def test_unbalanced_moment_is_not_converged(params):
     assert "moment" in e.reason and "Nm" in e.reason
 
 
+@pytest.mark.slow
 def test_equilibrium_is_where_closed_loop_flight_stays(params):
     """Release the vehicle at the 5-deg equilibrium under the paper's controller (offline
     runner, 300 s): a wrong position, tension or brake would set it moving within seconds

@@ -131,6 +131,7 @@ NEES_SEEDS = range(100, 106)
 NEES_TIMES_S = (30.0, 45.0, 60.0)  # 15 s apart: far beyond the errors' correlation time
 
 
+@pytest.mark.slow
 def test_nees_within_its_chi_square_bounds():
     """Monte Carlo consistency: the attitude NEES at fixed times over independent seeds.
     For a consistent filter their mean is chi-square with 3 n degrees of freedom over n; the

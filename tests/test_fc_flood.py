@@ -4,9 +4,13 @@
 import json
 import time
 
+import pytest
+
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 from tests.timing import assert_control_rate_holds
+
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
 
 FLOOD_S = 6.0
 SETTLE_S = 15.0  # the estimator settles in about 10 s

@@ -15,6 +15,8 @@ from mavlink_io.endpoint import mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 N_PARAMS = 19  # 16 own, the SITL's 3 relayed (listed from the start)
 
 

@@ -17,6 +17,8 @@ from gcs_tools.flight import Flight, FlightError, FlightTimeout
 from gcs_tools.flight_log import log_info
 from tests.run_tools import mavlogdump, processes_mentioning
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 ROOT = Path(__file__).resolve().parents[1]
 SHORT = ROOT / "tests" / "scenarios" / "short.toml"
 RUN_FILES = ("short.mcap", "short.tlog", "summary.json", "timeseries.npz", "scenario.toml",

@@ -18,6 +18,8 @@ from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 from tests.timing import assert_control_rate_holds
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 PER_PORT = 2500
 RATE_PER_S = 1500  # all ports together
 DEFAULT_KP_BETA = 100.0

@@ -16,6 +16,8 @@ import pytest
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink_text, port_is_free
 from mavlink_io.identity import HIL_PORT, STATION_PORT, TRUTH_PORT
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 ROOT = Path(__file__).resolve().parents[1]
 
 INSTANCES = (0, 1, 2)

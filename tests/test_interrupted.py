@@ -14,6 +14,10 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

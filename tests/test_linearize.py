@@ -65,6 +65,7 @@ def at_five_degrees(params):
     return start, model, full
 
 
+@pytest.mark.slow
 def test_linear_model_follows_the_nonlinear_one_on_a_brake_pulse(params, at_five_degrees):
     start, model, _ = at_five_degrees
     check = lin.pulse_comparison(params, start, model, horizon_s=20.0)

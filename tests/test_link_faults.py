@@ -13,6 +13,8 @@ import pytest
 from tests.sitl_harness import finish, free_ports, start_fc, start_proxy, start_sitl, stop
 from tests.station import Station, collect
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 FC_ARGS = ("--initial-brakes=-0.41,-0.21", "--idle-exit", "4")
 
 
@@ -45,12 +47,14 @@ class Listener:
         self.station.close()
 
 
-def _lossy_run(tmp_path, duration: float, *proxy_args: str):
+def _lossy_run(tmp_path, duration: float, resend_ms: float, *proxy_args: str):
+    """resend_ms: a few times the proxied round trip, so that a lost datagram costs that much
+    (the default 20 ms would make the 40 % case a five-minute run)."""
     hil, truth_port, proxy_port = free_ports(3)
     listener = Listener(truth_port)
     # the SITL binds its port before the proxy opens an ephemeral socket that could take it
     sitl = start_sitl(hil, truth_port, "--speed", "max", "--duration", str(duration),
-                      "--stats", str(tmp_path / "sitl.json"))
+                      "--resend-ms", str(resend_ms), "--stats", str(tmp_path / "sitl.json"))
     proxy = start_proxy(proxy_port, hil, "--stats", str(tmp_path / "proxy.json"), *proxy_args)
     try:
         fc = start_fc(proxy_port, "--gcs-port", str(listener.station.port), *FC_ARGS,
@@ -71,7 +75,8 @@ def _lossy_run(tmp_path, duration: float, *proxy_args: str):
 @pytest.mark.parametrize("loss, holds", [(0.05, True), (0.2, True), (0.4, None)])
 def test_loss_each_way(tmp_path, reliability, loss, holds):
     """holds: beta must stay within 0.1 deg of beta_r (None: measured and reported only)."""
-    listener, sitl, fc, proxy = _lossy_run(tmp_path, 30.0, "--loss", str(loss), "--seed", "4")
+    listener, sitl, fc, proxy = _lossy_run(tmp_path, 30.0, 3.0, "--loss", str(loss),
+                                             "--seed", "4")
     assert proxy["dropped"]["to_sitl"] > 10 and proxy["dropped"]["to_fc"] > 10
     assert sitl["resends"] > 10 and sitl["lockstep_losses"] == 0  # resent, never stuck
     assert sitl["steps"] == 7500
@@ -89,7 +94,7 @@ def test_loss_each_way(tmp_path, reliability, loss, holds):
 
 @pytest.mark.reliability
 def test_delay_duplication_and_reordering_do_not_deadlock(tmp_path, reliability):
-    listener, sitl, fc, proxy = _lossy_run(tmp_path, 20.0, "--delay-ms", "2", "--duplicate",
+    listener, sitl, fc, proxy = _lossy_run(tmp_path, 20.0, 8.0, "--delay-ms", "2", "--duplicate",
                                            "0.05", "--reorder", "0.05", "--seed", "5")
     assert proxy["duplicated"]["to_fc"] > 50 and proxy["reordered"]["to_sitl"] > 50
     assert sitl["steps"] == 5000 and sitl["lockstep_losses"] == 0

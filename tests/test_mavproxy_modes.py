@@ -15,7 +15,8 @@ from flight_controller.process import FcOptions, FlightController
 from mavlink_io.endpoint import free_udp_ports, mavlink
 from tests.test_compat_mavproxy import MAVPROXY, feed, mavproxy
 
-pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed")
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed")]
 HOLD = Mode("hold", 7 << 16, None, lambda target, estimate, gains, dt: target,
             mavlink.MAV_STANDARD_MODE_POSITION_HOLD)
 COMMANDS = [(6, "mode"), (0, "mode HOLD"), (3, "mode 12345"), (2, "mode ATTITUDE"), (3, "exit")]

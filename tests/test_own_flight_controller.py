@@ -11,11 +11,14 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from gcs_tools.cli import main as autogyro
 from gcs_tools.flight_log import log_info
 from gcs_tools.processes import fc_command_words
 from tests.run_tools import mavlogdump
+
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "pymavlink_fc.py"

@@ -52,6 +52,7 @@ def test_time_series_is_complete(smoke):
     assert series["beta_ref_deg"][-1] == 5.0
 
 
+@pytest.mark.slow
 def test_a_failing_check_exits_1(tmp_path):
     text = (ROOT / "scenarios" / "smoke.toml").read_text().replace("max = 0.5", "max = 0.001")
     strict = tmp_path / "strict.toml"

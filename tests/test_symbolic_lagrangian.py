@@ -40,6 +40,8 @@ from sitl.model.packing import (
 )
 from sitl.model.params import VehicleParams
 
+pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+
 RTOL = 1e-9
 B_ATOL = 1e-9
 N_STATES = 24

@@ -28,6 +28,7 @@ def _autocorrelation(x, lag):
     return float(np.mean(x[:-lag] * x[lag:]) / np.var(x))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dt", [0.004, 0.05])
 def test_variance_and_correlation_at_any_step(dt):
     n = int(4000 * TAU / dt)  # 4000 correlation times

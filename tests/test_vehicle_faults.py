@@ -87,6 +87,7 @@ def _scenario(tmp_path, name, fault: str, checks: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.reliability
 def test_gust_past_the_envelope_crashes_with_the_reason(tmp_path, reliability):
     path = _scenario(tmp_path, "gust", 't_s = 10\nkind = "gust"\nspeed_m_s = 30',
@@ -100,6 +101,7 @@ def test_gust_past_the_envelope_crashes_with_the_reason(tmp_path, reliability):
                 f"outcome {summary['outcome']}; no NaN in the series")
 
 
+@pytest.mark.slow
 @pytest.mark.reliability
 def test_a_brake_stuck_on_degrades_and_says_so(tmp_path, reliability):
     path = _scenario(tmp_path, "stuck", 't_s = 10\nkind = "brake_stuck"\nrotor = "B"\n'
@@ -113,6 +115,7 @@ def test_a_brake_stuck_on_degrades_and_says_so(tmp_path, reliability):
                    f"{summary['checks'][0]['value']:.2f} deg, no divergence")
 
 
+@pytest.mark.slow
 @pytest.mark.reliability
 def test_shipped_faults_scenario_through_the_chain(tmp_path, reliability):
     summary = _run(ROOT / "scenarios" / "faults.toml", tmp_path)

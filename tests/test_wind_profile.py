@@ -91,6 +91,7 @@ def test_choice_errors_name_the_field_and_the_allowed_values():
                                           "wind_roughness_length_m": 1.0}})
 
 
+@pytest.mark.slow
 def test_equilibrium_under_a_profile_is_the_uniform_one_at_the_rotors_speed(params):
     """Power law from a 10 m mast, its speed chosen so that the profile gives 10 m/s at the
     uniform equilibrium's height: the two equilibria must agree. A small exponent keeps the
