@@ -9,13 +9,15 @@ when an update is due and passes its dt.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
 
 from .attitude import AttitudeGains, GainError, Integrators, control, initial_integrators
-from .modes import GAIN_FIELDS, GAIN_PARAMETERS, MODES, Estimate
+from .modes import GAIN_FIELDS, GAIN_PARAMETERS, MODES, Estimate, Target
+from .modes.altitude import reachable_z
 
 CONTROL_RATE_RANGE_HZ = (1.0, 250.0)
 
@@ -39,7 +41,10 @@ def gains_with(gains: Mapping[str, object], changes: Mapping[str, float]) -> dic
 
 class Autopilot:
     """The control law's state. target_rad: the station's attitude target (xi_r, beta_r, chi_r);
-    reference_rad: the reference the inner loops hold (the target, in attitude mode)."""
+    altitude_target_m: its altitude target (model z up; NaN: none yet, a mode that holds
+    altitude then holds the altitude where it was entered); reference_rad: the reference the
+    inner loops hold (the target, in attitude mode); mode_state: the active mode's outer-loop
+    state (None until its first update)."""
 
     def __init__(self, gains: Mapping[str, object] | None = None, rate_hz: float = 100.0,
                  target_rad: Sequence[float] = (0.0, 0.0, 0.0), brakes_nm=None,
@@ -48,6 +53,7 @@ class Autopilot:
         self.rate_hz = float(rate_hz)
         self.mode = MODES[mode]
         self.target_rad = [float(a) for a in target_rad]
+        self.altitude_target_m = math.nan
         self.reset(brakes_nm)
 
     def reset(self, brakes_nm=None) -> None:
@@ -56,6 +62,7 @@ class Autopilot:
         self.integrators = (Integrators() if brakes_nm is None
                             else initial_integrators(self.attitude_gains, self.u))
         self.reference_rad = list(self.target_rad)
+        self.mode_state = None
 
     @property
     def attitude_gains(self) -> AttitudeGains:
@@ -66,21 +73,49 @@ class Autopilot:
         return 1.0 / self.rate_hz
 
     def set_target(self, target_rad: Sequence[float]) -> None:
-        """A new station target; it is the reference until the next update recomputes it."""
+        """A new station attitude target: attitude mode, and the target is the reference (the
+        latest kind of target chooses the mode: an attitude target selects attitude mode, an
+        altitude target altitude hold)."""
+        self.set_mode("attitude")
         self.target_rad = [float(a) for a in target_rad]
         self.reference_rad = list(self.target_rad)
 
+    def set_altitude_target(self, z_m: float, select: bool = True) -> float:
+        """A new altitude target (model z up, m), held to the range the altitude mode accepts
+        (ALT_Z_MIN..ALT_Z_MAX); selects altitude hold unless select is False. Returns the
+        target set."""
+        if select:
+            self.set_mode("altitude")
+        self.altitude_target_m = reachable_z(self.gains["altitude"], float(z_m))
+        return self.altitude_target_m
+
     def set_mode(self, name: str) -> bool:
+        """Selects a mode; a different one starts its outer loop afresh at the next update."""
         if name not in MODES:
             return False
-        self.mode = MODES[name]
+        if MODES[name] is not self.mode:
+            self.mode, self.mode_state = MODES[name], None
         return True
+
+    @property
+    def target(self) -> Target:
+        return Target(tuple(self.target_rad), self.altitude_target_m)
+
+    def _start_mode(self, estimate: Estimate) -> None:
+        """The active mode's outer loop takes over from the reference held until now; with no
+        altitude target yet, it holds the present altitude."""
+        if math.isnan(self.altitude_target_m):
+            self.set_altitude_target(float(estimate.position_m[2]), select=False)
+        self.mode_state = self.mode.start(self.target, estimate, self.reference_rad)
 
     def update(self, estimate: Estimate, dt_s: float | None = None) -> np.ndarray:
         """One control update (dt_s: time since the last, default the rate's period)."""
         dt = self.dt_s if dt_s is None else dt_s
-        self.reference_rad = list(self.mode.reference(self.target_rad, estimate,
-                                                      self.gains.get(self.mode.name), dt))
+        if self.mode.start is not None and self.mode_state is None:
+            self._start_mode(estimate)
+        reference, self.mode_state = self.mode.reference(
+            self.target, estimate, self.gains.get(self.mode.name), self.mode_state, dt)
+        self.reference_rad = [float(a) for a in reference]
         command = control(self.attitude_gains, self.integrators, estimate.attitude_rad,
                           self.reference_rad, dt)
         self.integrators, self.u = command.integrators, command.u

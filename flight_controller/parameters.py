@@ -174,6 +174,9 @@ class ParameterTable:
 def _why_refused(name: str) -> str:
     if name in ("U_MIN_NM", "U_MAX_NM"):
         return "U_MIN_NM must stay below U_MAX_NM"
+    for low, high in (("ALT_BETA_MIN", "ALT_BETA_MAX"), ("ALT_Z_MIN", "ALT_Z_MAX")):
+        if name in (low, high):
+            return f"{low} must stay below {high}"
     if name.startswith("REF_"):
         return f"REF_{name[4:-4]}_MIN must stay below REF_{name[4:-4]}_MAX"
     return "the controller refused it"

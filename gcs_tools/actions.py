@@ -9,6 +9,12 @@ command the scripted station sends through the chain.
                                             SITL
     kp_beta, ki_beta, ... (every mode's gains)  offline the autopilot's, in the chain PARAM_SET
                                             of the gain's MAVLink name to the flight controller
+    altitude_m                              the altitude target (model z up, above the anchor;
+                                            it selects altitude hold): in the chain
+                                            SET_POSITION_TARGET_LOCAL_NED, z only (z = -altitude)
+    mode                                    a mode by name ("attitude", "altitude"; a mode that
+                                            holds altitude without a target holds the present
+                                            one): in the chain MAV_CMD_DO_SET_MODE
 A new action: one entry here (and, if it needs a kind of command the station does not send yet,
 that kind in ground_station.py).
 """
@@ -19,7 +25,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from flight_controller.modes import GAIN_FIELDS
+from flight_controller.modes import GAIN_FIELDS, MODES
 from mavlink_io.conventions import wind_from_direction_deg
 
 
@@ -40,12 +46,25 @@ class Parameter:
 
 
 @dataclass(frozen=True)
+class AltitudeTarget:
+    """Chain command: SET_POSITION_TARGET_LOCAL_NED with only z set (z = -value)."""
+
+
+@dataclass(frozen=True)
+class ModeChange:
+    """Chain command: MAV_CMD_DO_SET_MODE with the named mode's custom_mode."""
+
+
+@dataclass(frozen=True)
 class ActionKey:
+    """low, high: the value's range (unused when `choices` names the values allowed)."""
+
     low: float
     high: float
     unit: str
-    offline: Callable[[object, float], None]  # (offline.FlightState, value): what it changes
-    chain: Reference | Parameter
+    offline: Callable[[object, object], None]  # (offline.FlightState, value): what it changes
+    chain: Reference | Parameter | AltitudeTarget | ModeChange
+    choices: tuple[str, ...] = ()
 
 
 def _reference(index: int) -> Callable[[object, float], None]:
@@ -71,6 +90,14 @@ def _gain(name: str) -> Callable[[object, float], None]:
     return apply
 
 
+def _altitude(state, value: float) -> None:
+    state.autopilot.set_altitude_target(value)
+
+
+def _mode(state, value: str) -> None:
+    state.autopilot.set_mode(value)
+
+
 ACTIONS: dict[str, ActionKey] = {
     "beta_ref_deg": ActionKey(-20.0, 30.0, "deg", _reference(1), Reference(1)),
     "xi_ref_deg": ActionKey(-20.0, 20.0, "deg", _reference(0), Reference(0)),
@@ -79,6 +106,8 @@ ACTIONS: dict[str, ActionKey] = {
                                     Parameter("sitl", "SIM_WIND_SPD")),
     "wind_direction_deg": ActionKey(-360.0, 360.0, "deg", _wind_direction,
                                     Parameter("sitl", "SIM_WIND_DIR", wind_from_direction_deg)),
+    "altitude_m": ActionKey(0.0, 1e5, "m", _altitude, AltitudeTarget()),
+    "mode": ActionKey(0.0, 0.0, "", _mode, ModeChange(), choices=tuple(MODES)),
     **{name: ActionKey(f.metadata["min"], f.metadata["max"], f.metadata["unit"], _gain(name),
                        Parameter("fc", f.metadata["param"]))
        for name, f in GAIN_FIELDS.items()},

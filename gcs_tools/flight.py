@@ -312,7 +312,7 @@ class Flight:
         """Controller gains by their scenario names (kp_beta=90, u_min_nm=-0.8, ...)."""
         self.command(**gains)
 
-    def command(self, **changes: float | None) -> None:
+    def command(self, **changes: float | str | None) -> None:
         """Any scenario action (gcs_tools/actions.py: the key, its range), sent now; None
         values are left out."""
         changes = {k: v for k, v in changes.items() if v is not None}
@@ -329,6 +329,10 @@ def _validate(key: str, value) -> None:
     action = ACTIONS.get(key)
     if action is None:
         raise ValueError(f"unknown command {key!r}; known: {', '.join(ACTIONS)}")
+    if action.choices:
+        if value not in action.choices:
+            raise ValueError(f"{key} = {value!r}: one of {', '.join(action.choices)}")
+        return
     if isinstance(value, bool) or not isinstance(value, (int, float)) or \
             not action.low <= value <= action.high:
         raise ValueError(f"{key} = {value!r}: a number in [{action.low:g}, {action.high:g}] "

@@ -42,7 +42,7 @@ SIGNALS = (("t_s", "beta_deg", "beta_ref_deg", "beta_error_deg", "xi_deg", "chi_
            + tuple(f"omega_{r}_rad_s" for r in ROTORS)
            + tuple(f"thrust_{r}_n" for r in ROTORS)
            + tuple(f"mu_{r}" for r in ROTORS)
-           + ("tension_n", "wind_speed_m_per_s"))
+           + ("tension_n", "wind_speed_m_per_s", "z_target_m", "z_error_m"))
 
 
 @dataclass(frozen=True)
@@ -74,7 +74,8 @@ def _row(t, x, u, out, env: FlightState) -> list:
            math.degrees(x[layout.CHI]), x[layout.X_C], x[layout.Y_C], x[layout.Z_C], *u]
     for slot in (R_OMEGA, R_THRUST, R_MU):
         row += [out[OUT_ROTOR + i * N_OUT_PER_ROTOR + slot] for i in range(4)]
-    row += [out[OUT_TETHER_TENSION], env.wind_speed]
+    z_target = env.autopilot.altitude_target_m  # NaN until an altitude target or mode
+    row += [out[OUT_TETHER_TENSION], env.wind_speed, z_target, x[layout.Z_C] - z_target]
     return row
 
 
@@ -114,7 +115,8 @@ def run_offline(scenario: Scenario,
             wind = field.step(env.wind_speed + vehicle_faults.gust_speed(scenario.faults, t),
                               env.wind_direction)
             u = autopilot.update(Estimate(x[layout.ATTITUDE], x[layout.POSITION],
-                                          x[layout.VELOCITY]), control_dt)
+                                          x[layout.VELOCITY], float(out[OUT_TETHER_TENSION])),
+                                 control_dt)
             try:
                 applied = vehicle_faults.brakes(scenario.faults, t, u)
                 step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, applied,

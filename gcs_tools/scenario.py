@@ -21,7 +21,8 @@
     [[actions]]                       # in time order; each sets one or more of the keys
     t_s = 2000                        #   of gcs_tools/actions.py: beta_ref_deg, xi_ref_deg,
     beta_ref_deg = 5.0                #   chi_ref_deg, wind_speed_m_per_s,
-                                      #   wind_direction_deg, any [controller] gain
+                                      #   wind_direction_deg, any [controller] gain,
+                                      #   altitude_m, mode (a name: "attitude", "altitude")
 
     [[faults]]                        # optional vehicle faults (sitl/vehicle_faults.py)
     t_s = 300                         # onset; duration_s = 20 ends it (default: for ever)
@@ -153,6 +154,15 @@ def _gains(table: Mapping[str, Any]) -> tuple[float, dict]:
         raise ScenarioError(str(err)) from None
 
 
+def _action_value(where: str, value: Any, key) -> float | str:
+    """A number in the key's range, or for a key with choices one of them."""
+    if not key.choices:
+        return _number(where, value, key.low, key.high)
+    if value not in key.choices:
+        raise ScenarioError(f"{where} = {value!r}; allowed: {', '.join(key.choices)}")
+    return value
+
+
 def _action(index: int, raw: Any, duration: float) -> Action:
     where = f"[[actions]] #{index + 1}"
     if not isinstance(raw, Mapping):
@@ -161,7 +171,7 @@ def _action(index: int, raw: Any, duration: float) -> Action:
     if "t_s" not in raw:
         raise ScenarioError(f"{where}: missing t_s (the simulated time of the action, s)")
     t = _number(f"{where} t_s", raw["t_s"], 0.0, duration, "s")
-    changes = {k: _number(f"{where} {k}", v, ACTIONS[k].low, ACTIONS[k].high)
+    changes = {k: _action_value(f"{where} {k}", v, ACTIONS[k])
                for k, v in raw.items() if k != "t_s"}
     if not changes:
         raise ScenarioError(f"{where} changes nothing; set one of {', '.join(ACTION_KEYS)}")

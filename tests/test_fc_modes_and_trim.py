@@ -72,7 +72,8 @@ def test_given_initial_brakes_win_and_a_different_trim_is_reported(fc_factory):
     assert any("differ from the SITL's trim" in w for w in fc.warnings)
 
 
-HOLD = Mode("hold", 7 << 16, None, lambda target, estimate, gains, dt: target,
+HOLD = Mode("hold", 7 << 16, None,
+            lambda target, estimate, gains, state, dt: (target.attitude_rad, state),
             mavlink.MAV_STANDARD_MODE_POSITION_HOLD)
 
 
@@ -86,10 +87,11 @@ def with_hold(monkeypatch):
 def test_every_registered_mode_is_listed(with_hold):
     listed = mode_protocol.available_modes(0)
     assert [(m.mode_index, m.number_modes, m.mode_name, m.custom_mode) for m in listed] == \
-        [(1, 2, "ATTITUDE", 6 << 16), (2, 2, "HOLD", 7 << 16)]
-    assert listed[1].standard_mode == mavlink.MAV_STANDARD_MODE_POSITION_HOLD
-    assert [m.mode_name for m in mode_protocol.available_modes(2)] == ["HOLD"]
-    assert mode_protocol.available_modes(3) == []
+        [(1, 3, "ATTITUDE", 6 << 16), (2, 3, "ALTITUDE", 2 << 16), (3, 3, "HOLD", 7 << 16)]
+    assert listed[1].standard_mode == mavlink.MAV_STANDARD_MODE_ALTITUDE_HOLD
+    assert listed[2].standard_mode == mavlink.MAV_STANDARD_MODE_POSITION_HOLD
+    assert [m.mode_name for m in mode_protocol.available_modes(3)] == ["HOLD"]
+    assert mode_protocol.available_modes(4) == []
 
 
 @pytest.mark.parametrize("param2, param3, expected", [
@@ -150,9 +152,9 @@ def test_qgroundcontrols_standard_modes_requests_are_answered(fc_factory, with_h
         if mode.mode_index >= mode.number_modes:
             break
         index += 1
-    assert names == ["ATTITUDE", "HOLD"]
+    assert names == ["ATTITUDE", "ALTITUDE", "HOLD"]
     msg = fc.face.link.mav.command_long_encode(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 3, 0, 0,
+                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 4, 0, 0,
                                                0, 0, 0)
     fc.face.handle(_decoded(msg, 255, 190), ("127.0.0.1", 1))
-    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no third mode
+    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no fourth mode

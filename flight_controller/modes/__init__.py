@@ -1,15 +1,17 @@
 """The flight modes, registered once. A new mode: its module here and one entry in MODES.
 
-The attitude mode's gains (AttitudeGains, the paper's inner loops) act in every mode."""
+The attitude mode's gains (AttitudeGains, the paper's inner loops) act in every mode; the
+altitude mode's outer loop (altitude.py) chooses beta_r for them."""
 
 from __future__ import annotations
 
 from dataclasses import fields
 
+from .altitude import ALTITUDE
 from .attitude_mode import ATTITUDE
-from .base import Estimate, Mode
+from .base import Estimate, Mode, Target
 
-MODES: dict[str, Mode] = {m.name: m for m in (ATTITUDE,)}
+MODES: dict[str, Mode] = {m.name: m for m in (ATTITUDE, ALTITUDE)}
 BY_CUSTOM_MODE: dict[int, Mode] = {m.custom_mode: m for m in MODES.values()}
 
 #: MAVLink parameter name -> (mode name, gains field name), for every mode's gains.
@@ -22,5 +24,5 @@ GAIN_FIELDS = {f.name: f for mode in MODES.values() if mode.gains_type is not No
                for f in fields(mode.gains_type)}
 assert len(GAIN_FIELDS) == len(GAIN_PARAMETERS), "gain names are unique across modes"
 
-__all__ = ["Estimate", "Mode", "MODES", "BY_CUSTOM_MODE", "GAIN_PARAMETERS", "GAIN_FIELDS",
-           "ATTITUDE"]
+__all__ = ["Estimate", "Mode", "Target", "MODES", "BY_CUSTOM_MODE", "GAIN_PARAMETERS",
+           "GAIN_FIELDS", "ATTITUDE", "ALTITUDE"]
