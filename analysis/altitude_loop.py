@@ -1,7 +1,7 @@
 """The altitude-hold loop on the linear model: pitch reference beta_r -> altitude z_c through
 the paper's PI loops, and the outer loop's margins (docs/guided_flight.md).
 
-    python -m analysis.altitude_loop --beta 4.7 --wind 10 --tether 1000 --kp 0.2 --ki 0.002 --kd 2
+    python -m analysis.altitude_loop --beta 4.75 --kp 0.1 0.15 --ki 0.0015 --kd 0.5
 
 The closed inner loop (analysis.linearize.closed_loop) gets beta_r as an input: it enters the
 pitch law as e_beta = beta_r - beta, so u_1 gains Kp_beta beta_r and I_beta integrates it. The
@@ -106,9 +106,9 @@ def main(argv=None) -> None:
     parser.add_argument("--beta", type=float, default=4.7)
     parser.add_argument("--wind", type=float, default=10.0)
     parser.add_argument("--tether", type=float, default=1000.0)
-    parser.add_argument("--kp", type=float, nargs="+", default=[0.2])
-    parser.add_argument("--ki", type=float, nargs="+", default=[0.002])
-    parser.add_argument("--kd", type=float, nargs="+", default=[2.0])
+    parser.add_argument("--kp", type=float, nargs="+", default=[0.15])
+    parser.add_argument("--ki", type=float, nargs="+", default=[0.0015])
+    parser.add_argument("--kd", type=float, nargs="+", default=[0.5])
     args = parser.parse_args(argv)
     params = params_from_dict({"tether": {"length_m": args.tether}})
     params = replace(params, environment=replace(params.environment,

@@ -90,11 +90,13 @@ class Autopilot:
         return self.altitude_target_m
 
     def set_mode(self, name: str) -> bool:
-        """Selects a mode; a different one starts its outer loop afresh at the next update."""
+        """Selects a mode; a different one starts its outer loop afresh at the next update,
+        holding the present altitude unless an altitude target follows."""
         if name not in MODES:
             return False
         if MODES[name] is not self.mode:
             self.mode, self.mode_state = MODES[name], None
+            self.altitude_target_m = math.nan  # entered without a target: hold where it is
         return True
 
     @property

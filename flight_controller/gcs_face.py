@@ -17,7 +17,11 @@ HOME_POSITION, AUTOPILOT_VERSION, AVAILABLE_MODES and CURRENT_MODE on request
 0) are taken: vehicles sharing a station port are told apart by system id.
 In: SET_ATTITUDE_TARGET sets the target (beta_r, xi_r, chi_r) through the MAVLink frame map
 (pitch = beta, roll = -xi, yaw = -chi; docs/model.md), honouring type_mask bit 7 (ignore
-attitude); a zero quaternion or a reference outside the limits is refused with a STATUSTEXT.
+attitude) and selecting attitude mode; a zero quaternion or a reference outside the limits is
+refused with a STATUSTEXT. SET_POSITION_TARGET_LOCAL_NED with z set and MAV_CMD_DO_CHANGE_ALTITUDE
+set the altitude target and select altitude hold (position_targets.py); a target outside
+ALT_Z_MIN..ALT_Z_MAX is flown at the nearest of them, said by STATUSTEXT; POSITION_TARGET_LOCAL_NED
+(1 Hz, and at once on a change) echoes the active altitude target while altitude hold flies.
 COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES,
 SET_MESSAGE_INTERVAL, DO_SET_MODE and DO_SET_STANDARD_MODE (a registered mode is ACCEPTED and
 selected, anything else DENIED), ARM/DISARM and PREFLIGHT_STORAGE (param1 = 1 saves the
@@ -43,6 +47,7 @@ from mavlink_io.identity import FC_COMPONENT_ID, ROTOR_RPM_NAMES, TETHER_TENSION
 from mavlink_io.parameters import ParameterServer
 
 from . import mode_protocol
+from . import position_targets as targets
 from .parameters import REFERENCE_LIMITS_DEG, ParameterTable
 from .sim_relay import SimRelay
 
@@ -66,6 +71,7 @@ DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
     mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 5.0,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: 1.0, mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
     mode_protocol.MSG_ID_CURRENT_MODE: 0.0,
+    mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: 1.0,  # while an altitude target is held
 }
 NO_FENCE_BREACHED = mavlink.MAV_SYS_STATUS_GEOFENCE  # health bit: MAVProxy reads it as "no breach"
 
@@ -177,6 +183,8 @@ class GroundStationFace:
                                          -1, 0, 0, 0, 0, 0, 0)
         if msg_id == mode_protocol.MSG_ID_CURRENT_MODE:
             return mode_protocol.current_mode(fc.autopilot.mode)
+        if msg_id == mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED:
+            return self._position_target()
         if msg_id == mavlink.MAVLINK_MSG_ID_HOME_POSITION:
             lat, lon, alt = self.home
             return mav.home_position_encode(int(lat * 1e7), int(lon * 1e7), int(alt * 1000),
@@ -215,6 +223,14 @@ class GroundStationFace:
                                       -d + self.home[2], -vd)
         return None
 
+    def _position_target(self):
+        """The active altitude target's echo, or None (no mode holds one)."""
+        autopilot = self.fc.autopilot
+        if autopilot.mode.start is None or math.isnan(autopilot.altitude_target_m):
+            return None
+        return targets.position_target_message(self.link.mav, self.boot_ms,
+                                               autopilot.altitude_target_m)
+
     def _gps_raw(self):
         gps = self.fc.gps_report
         if gps is None:
@@ -230,6 +246,8 @@ class GroundStationFace:
             self.last_station_heartbeat = time.monotonic()
         elif kind == "SET_ATTITUDE_TARGET":
             self._set_attitude_target(msg, address)
+        elif kind == "SET_POSITION_TARGET_LOCAL_NED":
+            self._set_position_target(msg)
         elif kind in ("COMMAND_LONG", "COMMAND_INT"):
             self._command(msg, address)
         elif kind == "FILE_TRANSFER_PROTOCOL":
@@ -302,9 +320,53 @@ class GroundStationFace:
                 self.statustext(f"FC: {name}_r {value:.1f} deg outside [{low:g}, {high:g}]")
                 return
         changed = list(self.fc.autopilot.target_rad) != [xi, beta, chi]
-        self.fc.autopilot.set_target([xi, beta, chi])
+        mode = self.fc.autopilot.mode
+        self.fc.autopilot.set_target([xi, beta, chi])  # selects attitude mode
+        self._say_mode_if_changed(mode)
         if changed:  # reported at once (logs time it by this), not only at the 10 Hz rate
             self._send(self._build(mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET))
+
+    def _set_position_target(self, msg) -> None:
+        if not self._for_us(msg):
+            return
+        try:
+            altitude = targets.altitude_from_position_target(msg)
+        except targets.TargetRefused as err:
+            self.statustext(str(err))
+            return
+        if altitude is None:
+            return
+        if targets.sets_more_than_z(msg):
+            self.fc.warn("a position target set more than z: only its z is flown",
+                         "FC: position target: only z is flown")
+        self.fly_altitude(altitude)
+
+    def _change_altitude(self, msg) -> int:
+        try:
+            altitude = targets.altitude_from_change_altitude(msg.param1, msg.param2,
+                                                             self.home[2])
+        except targets.TargetRefused as err:
+            self.statustext(str(err))
+            return mavlink.MAV_RESULT_DENIED
+        self.fly_altitude(altitude)
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def fly_altitude(self, altitude_m: float) -> None:
+        """An altitude target: altitude hold, the target held to the reachable range (said by
+        STATUSTEXT when it is not the one asked for), echoed at once."""
+        autopilot = self.fc.autopilot
+        mode, before = autopilot.mode, autopilot.altitude_target_m
+        got = autopilot.set_altitude_target(altitude_m)
+        self._say_mode_if_changed(mode)
+        if abs(got - altitude_m) > 1e-3:
+            self.statustext(f"FC: altitude {altitude_m:.0f} m out of reach, {got:.0f} m")
+        if got != before:
+            self._send(self._position_target())
+
+    def _say_mode_if_changed(self, before) -> None:
+        mode = self.fc.autopilot.mode
+        if mode is not before:
+            self.statustext(f"FC: mode {mode_protocol.wire_name(mode)}")
 
     def _requested(self, param1: float, param2: float) -> list:
         """The messages REQUEST_MESSAGE asks for (none: DENIED)."""
@@ -345,6 +407,8 @@ class GroundStationFace:
             result = self._select_mode(mode_protocol.mode_for_set_mode(msg.param2, msg.param3))
         elif msg.command == mavlink.MAV_CMD_DO_SET_STANDARD_MODE:
             result = self._select_mode(mode_protocol.mode_for_standard(msg.param1))
+        elif msg.command == mavlink.MAV_CMD_DO_CHANGE_ALTITUDE:
+            result = self._change_altitude(msg)
         elif msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.fc.armed = msg.param1 >= 0.5
             result = mavlink.MAV_RESULT_ACCEPTED

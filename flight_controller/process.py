@@ -353,9 +353,10 @@ class FlightController:
         self._last_control_wall = now
         self._last_control_usec = self.time_usec
         ekf = self.ekf
+        tension = math.nan if self.tether_tension_n is None else self.tether_tension_n
         self.autopilot.update(Estimate(np.array(conventions.model_from_euler(*ekf.euler)),
                                        conventions.from_ned(ekf.position_ned),
-                                       conventions.from_ned(ekf.velocity_ned)))
+                                       conventions.from_ned(ekf.velocity_ned), tension))
 
     def close(self) -> None:
         self.hil.close()

@@ -103,3 +103,24 @@ def summarize(scenario: Scenario, series, checks: list[dict], *, divergence=None
     }
     summary["passed"] = divergence is None and all(c["passed"] is True for c in checks)
     return summary
+
+
+def step_metrics(series, t_step_s: float, signal: str, before: float, after: float,
+                 settle_band: float = 0.5) -> dict:
+    """A step of `signal` from `before` to `after` at t_step_s: the 10-90 % rise time (s), the
+    overshoot beyond `after` (same units, and % of the step), and the settling time: the last
+    time after the step the signal was outside after +- settle_band (s after the step; NaN if
+    it never left it)."""
+    t, y = series["t_s"], series[signal]
+    after_step = t >= t_step_s - 1e-9
+    t, y = t[after_step], y[after_step]
+    step = after - before
+    progress = (y - before) / step
+    t10 = t[np.argmax(progress >= 0.1)] if np.any(progress >= 0.1) else math.nan
+    t90 = t[np.argmax(progress >= 0.9)] if np.any(progress >= 0.9) else math.nan
+    overshoot = float(np.max((y - after) * math.copysign(1.0, step)))
+    outside = np.nonzero(np.abs(y - after) > settle_band)[0]
+    settled = t[outside[-1]] - t_step_s if outside.size else math.nan
+    return {"rise_time_s": float(t90 - t10), "overshoot": max(overshoot, 0.0),
+            "overshoot_percent": 100.0 * max(overshoot, 0.0) / abs(step),
+            "settling_time_s": float(settled)}

@@ -39,10 +39,10 @@ class AltitudeGains:
     """The altitude loop's gains (deg of beta_r per m, ...), beta_r's bounds, the tether
     tension limit and the altitude targets accepted."""
 
-    alt_kp: float = gain(0.1, "ALT_KP", "deg/m", "altitude error -> beta_r", high=5.0)
-    alt_ki: float = gain(0.002, "ALT_KI", "deg/(m s)", "altitude error integral -> beta_r",
+    alt_kp: float = gain(0.15, "ALT_KP", "deg/m", "altitude error -> beta_r", high=5.0)
+    alt_ki: float = gain(0.0015, "ALT_KI", "deg/(m s)", "altitude error integral -> beta_r",
                          high=1.0)
-    alt_kd: float = gain(1.0, "ALT_KD", "deg/(m/s)", "climb rate -> beta_r (damping)",
+    alt_kd: float = gain(0.5, "ALT_KD", "deg/(m/s)", "climb rate -> beta_r (damping)",
                          high=50.0)
     alt_beta_min_deg: float = gain(4.0, "ALT_BETA_MIN", "deg", "lowest beta_r the loop asks",
                                    high=15.0)
