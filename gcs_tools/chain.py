@@ -272,7 +272,7 @@ class Chain:
                                    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: REFERENCE_RATE_HZ})
             station.apply({}, 0.0)  # the initial reference, as the offline runner has it
             self._greeted = True
-        while self._pending and self._pending[0].t_s <= station.t_s + 1e-9:
+        while self._greeted and self._pending and self._pending[0].t_s <= station.t_s + 1e-9:
             action = self._pending.pop(0)
             station.apply(action.changes, action.t_s)
         self._report_progress()

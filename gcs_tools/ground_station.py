@@ -10,6 +10,14 @@ key becomes which command):
                              map of docs/model.md), resent until its ATTITUDE_TARGET echo agrees
     Parameter                PARAM_SET to the flight controller or to the SITL's truth port,
                              resent until its PARAM_VALUE echo agrees
+    AltitudeTarget           SET_POSITION_TARGET_LOCAL_NED (z only, z = -altitude), resent until
+                             a POSITION_TARGET_LOCAL_NED echo agrees (or reports a new target:
+                             the flight controller flies an unreachable one at the nearest)
+    ModeChange               MAV_CMD_DO_SET_MODE with the mode's custom_mode, resent until the
+                             HEARTBEAT reports it
+A newer command of another kind of target replaces an unconfirmed one (an attitude target
+selects attitude mode, an altitude target or mode change another), so a late resend cannot
+undo it.
 
 What the vehicle was told, whoever told it: the active reference is the one the flight
 controller reports (ATTITUDE_TARGET, logged on /controller; the live /truth records carry the
@@ -34,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flight_controller.modes import ATTITUDE, MODES
+from flight_controller.position_targets import Z_ONLY
 from mavlink_io import conventions
 from mavlink_io.conventions import model_direction_deg
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
@@ -45,14 +54,15 @@ from mavlink_io.identity import (
     TETHER_TENSION_NAME,
 )
 
-from .actions import ACTIONS, Parameter, Reference
+from .actions import ACTIONS, AltitudeTarget, ModeChange, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
 from .scene import SCENE, TRANSFORMS, Scene
 from .tlog import TelemetryLog
 
 RESEND_S = 0.5
 SCENE_INTERVAL_S = 0.5
-ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4}
+ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5, "mode": 0.0}
+MODE_KINDS = ("altitude", "mode")  # commands that leave attitude mode
 REFERENCE_NAMES = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
 IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
@@ -64,7 +74,7 @@ IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNOR
 class Pending:
     """A command not yet confirmed by its echo."""
 
-    kind: str  # "attitude" or "param"
+    kind: str  # "attitude", "param", "altitude" or "mode"
     target: str  # "fc" or "sitl"
     name: str
     value: float | list
@@ -102,6 +112,7 @@ class ScriptedStation:
         self.active_deg: list[float] | None = None  # the reference the FC reports
         self.reference_confirmed = False  # the FC has echoed this run's first reference
         self.custom_mode: int | None = None  # the FC's mode (HEARTBEAT)
+        self.altitude_target_m = math.nan  # the FC's POSITION_TARGET_LOCAL_NED echo
         self.parameters: dict[str, float] = {}  # last known values, by MAVLink name
         self.by_station: dict[str, float] = {}  # what another station set, not yet replaced
         self.record_interval_s = record_interval_s
@@ -180,6 +191,8 @@ class ScriptedStation:
         record["beta_ref_deg"] = beta_ref
         record["beta_error_deg"] = record["beta_deg"] - beta_ref
         record["wind_speed_m_per_s"] = self.wind_speed
+        record["z_target_m"] = self.altitude_target_m
+        record["z_error_m"] = record.get("z_c_m", math.nan) - self.altitude_target_m
         self.log.record("/truth", self.t_ns, record)
         self.counters.truth_samples += 1
         if self.t_s >= self._next_scene:
@@ -218,6 +231,11 @@ class ScriptedStation:
             self._statustext("fc", msg)
         elif kind == "HEARTBEAT" and msg.get_srcComponent() == FC_COMPONENT_ID:
             self._watch_mode(msg.custom_mode)
+            self._confirm("fc", "mode", msg.custom_mode)
+            if msg.custom_mode == ATTITUDE.custom_mode:
+                self.altitude_target_m = math.nan  # no altitude target is flown
+        elif kind == "POSITION_TARGET_LOCAL_NED":
+            self._altitude_echo(-float(msg.z))
 
     # --- what other stations did ------------------------------------------------------------
     def _station_event(self, what: str, **details) -> None:
@@ -246,6 +264,14 @@ class ScriptedStation:
                         f"custom mode {custom_mode}")
             self._station_event(f"mode {mode}", mode=mode)
         self.custom_mode = custom_mode
+
+    def _altitude_echo(self, altitude_m: float) -> None:
+        """The FC's active altitude target: confirms the pending one if it agrees, or if it is a
+        new target (an unreachable one is flown at the nearest reachable altitude)."""
+        new = not abs(altitude_m - self.altitude_target_m) <= 1e-3
+        self.altitude_target_m = altitude_m
+        if not self._confirm("fc", "altitude", altitude_m) and new:
+            self.pending = [p for p in self.pending if p.kind != "altitude"]
 
     def _parameter_echo(self, name: str, value: float) -> None:
         """A PARAM_VALUE: the echo of this run's command, or news of another station's."""
@@ -295,6 +321,10 @@ class ScriptedStation:
             if isinstance(command, Reference):
                 self.reference_deg[command.index] = value
                 reference_changed = True
+            elif isinstance(command, AltitudeTarget):
+                self._queue(Pending("altitude", "fc", "altitude", float(value)))
+            elif isinstance(command, ModeChange):
+                self._queue(Pending("mode", "fc", "mode", MODES[value].custom_mode))
             elif isinstance(command, Parameter):
                 self._queue(Pending("param", command.target, command.name,
                                     command.to_param(value)))
@@ -306,6 +336,8 @@ class ScriptedStation:
         replaced = {}
         for key in changes:
             command = ACTIONS[key].chain
+            if isinstance(command, (AltitudeTarget, ModeChange)):
+                continue
             name = (REFERENCE_NAMES[command.index] if isinstance(command, Reference)
                     else command.name)
             if name in self.by_station:
@@ -313,8 +345,11 @@ class ScriptedStation:
         return replaced
 
     def _queue(self, command: Pending) -> None:
+        superseded = MODE_KINDS if command.kind == "attitude" else (
+            ("attitude",) if command.kind in MODE_KINDS else ())
         self.pending = [p for p in self.pending
-                        if (p.target, p.name) != (command.target, command.name)]
+                        if (p.target, p.name) != (command.target, command.name)
+                        and p.kind not in superseded]
         self.pending.append(command)
         self._send(command)
 
@@ -323,7 +358,9 @@ class ScriptedStation:
         address = self.fc_address if command.target == "fc" else self.sitl_address
         if address is None:
             return  # not heard from yet: _resend_due tries again
-        if command.kind == "attitude":
+        if command.kind in MODE_KINDS:
+            msg = self._mode_message(link, command)
+        elif command.kind == "attitude":
             xi, beta, chi = (math.radians(v) for v in command.value)
             q = conventions.quaternion_from_euler(*conventions.euler_from_model(xi, beta, chi))
             msg = link.mav.set_attitude_target_encode(int(self.t_s * 1000) & 0xFFFFFFFF,
@@ -341,6 +378,17 @@ class ScriptedStation:
             self.counters.resends += 1
         command.sends += 1
         command.sent_wall = time.monotonic()
+
+    def _mode_message(self, link, command: Pending):
+        if command.kind == "altitude":
+            return link.mav.set_position_target_local_ned_encode(
+                int(self.t_s * 1000) & 0xFFFFFFFF, SYSTEM_ID, FC_COMPONENT_ID,
+                mavlink.MAV_FRAME_LOCAL_NED, Z_ONLY, 0.0, 0.0, -command.value, 0.0, 0.0, 0.0,
+                0.0, 0.0, 0.0, 0.0, 0.0)
+        return link.mav.command_long_encode(SYSTEM_ID, FC_COMPONENT_ID,
+                                            mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                            mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                            command.value, 0, 0, 0, 0, 0)
 
     def _resend_due(self) -> None:
         now = time.monotonic()

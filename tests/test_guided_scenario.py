@@ -1,0 +1,44 @@
+"""Altitude hold as a scenario (the action table's `mode` and `altitude_m`): the same file
+flown offline and through the chain (`autogyro run`: the scripted station sends DO_SET_MODE and
+a z-only SET_POSITION_TARGET_LOCAL_NED, confirmed by HEARTBEAT and POSITION_TARGET_LOCAL_NED)
+passes its checks both ways, and the two agree."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gcs_tools.offline import SIGNALS, run_offline
+from gcs_tools.scenario import load_scenario
+from gcs_tools.verdict import evaluate_check
+from tests.sitl_harness import ROOT, autogyro
+
+pytestmark = pytest.mark.slow  # the chain run: ~1 min of wall time
+SCENARIO = ROOT / "tests" / "scenarios" / "altitude_short.toml"
+
+
+@pytest.fixture(scope="module")
+def chain_summary(tmp_path_factory):
+    out = tmp_path_factory.mktemp("altitude_chain")
+    done = autogyro("run", str(SCENARIO), "--out", str(out), timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return json.loads((out / "summary.json").read_text()), out
+
+
+def test_offline_passes():
+    scenario = load_scenario(SCENARIO, SIGNALS)
+    run = run_offline(scenario)
+    results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
+               for c in scenario.checks]
+    assert all(r["passed"] for r in results), results
+
+
+def test_through_the_chain_passes_and_flies_altitude_hold(chain_summary):
+    summary, out = chain_summary
+    assert summary["passed"] and summary["failure"] is None, summary["checks"]
+    series = np.load(out / "timeseries.npz")
+    target = series["z_target_m"]
+    assert np.nanmax(target) == pytest.approx(896.5, abs=1e-3)
+    assert any("mode ALTITUDE" in t for t in summary["chain"]["statustexts"])
