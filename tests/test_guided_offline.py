@@ -1,6 +1,6 @@
 """Guided flight offline (the offline runner flies the flight controller's own autopilot):
-scenarios/altitude_step.toml's checks hold, and its step response is what
-docs/guided_flight.md reports."""
+scenarios/altitude_step.toml's and altitude_wind_step.toml's checks hold, and the responses
+are what docs/guided_flight.md reports."""
 
 from __future__ import annotations
 
@@ -12,19 +12,25 @@ from gcs_tools.verdict import evaluate_check, step_metrics
 from tests.sitl_harness import ROOT
 
 
-@pytest.fixture(scope="module")
-def altitude_step():
-    scenario = load_scenario(ROOT / "scenarios" / "altitude_step.toml", SIGNALS)
+def _flown(name: str):
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml", SIGNALS)
     return scenario, run_offline(scenario)
 
 
-def test_the_altitude_step_meets_its_checks(altitude_step):
-    scenario, run = altitude_step
+def _failed_checks(scenario, run) -> list:
     assert run.divergence is None
     results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
                for c in scenario.checks]
-    failed = [(r["name"], r["value"]) for r in results if not r["passed"]]
-    assert not failed
+    return [(r["name"], r["value"]) for r in results if not r["passed"]]
+
+
+@pytest.fixture(scope="module")
+def altitude_step():
+    return _flown("altitude_step")
+
+
+def test_the_altitude_step_meets_its_checks(altitude_step):
+    assert not _failed_checks(*altitude_step)
 
 
 def test_the_step_response_is_the_documented_one(altitude_step):
@@ -35,3 +41,12 @@ def test_the_step_response_is_the_documented_one(altitude_step):
     assert 20.0 < metrics["rise_time_s"] < 120.0
     assert metrics["overshoot"] < 3.0
     assert metrics["settling_time_s"] < 350.0
+
+
+def test_altitude_hold_through_a_wind_step_meets_its_checks():
+    scenario, run = _flown("altitude_wind_step")
+    assert not _failed_checks(scenario, run)
+    error = run.timeseries["z_error_m"]
+    after = run.timeseries["t_s"] >= 50.0
+    print(f"wind step under altitude hold: peak |error| {abs(error[after]).max():.2f} m")
+    assert abs(error[after]).max() < 15.0
