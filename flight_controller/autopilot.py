@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from .attitude import AttitudeGains, GainError, Integrators, control, initial_integrators
-from .modes import GAIN_FIELDS, GAIN_PARAMETERS, MODES, Estimate, Target
+from .modes import GAIN_FIELDS, GAIN_PARAMETERS, MODES, POSITION, Estimate, Target
 from .modes.altitude import reachable_z
 
 CONTROL_RATE_RANGE_HZ = (1.0, 250.0)
@@ -54,6 +54,7 @@ class Autopilot:
         self.mode = MODES[mode]
         self.target_rad = [float(a) for a in target_rad]
         self.altitude_target_m = math.nan
+        self.lateral_target_m = math.nan  # position hold's y (model Y), NaN: hold where it is
         self.reset(brakes_nm)
 
     def reset(self, brakes_nm=None) -> None:
@@ -97,17 +98,29 @@ class Autopilot:
         if MODES[name] is not self.mode:
             self.mode, self.mode_state = MODES[name], None
             self.altitude_target_m = math.nan  # entered without a target: hold where it is
+            self.lateral_target_m = math.nan
         return True
+
+    def set_position_target(self, z_m: float, y_m: float) -> float:
+        """Station keeping at altitude z_m (NaN: keep the altitude target, or hold the present
+        altitude) and lateral position y_m (model Y, m); returns the altitude target set."""
+        keep = self.altitude_target_m
+        self.set_mode("position")
+        self.lateral_target_m = float(y_m)
+        z = keep if math.isnan(z_m) else z_m
+        return z if math.isnan(z) else self.set_altitude_target(z, select=False)
 
     @property
     def target(self) -> Target:
-        return Target(tuple(self.target_rad), self.altitude_target_m)
+        return Target(tuple(self.target_rad), self.altitude_target_m, self.lateral_target_m)
 
     def _start_mode(self, estimate: Estimate) -> None:
         """The active mode's outer loop takes over from the reference held until now; with no
         altitude target yet, it holds the present altitude."""
         if math.isnan(self.altitude_target_m):
             self.set_altitude_target(float(estimate.position_m[2]), select=False)
+        if math.isnan(self.lateral_target_m) and self.mode is POSITION:
+            self.lateral_target_m = float(estimate.position_m[1])
         self.mode_state = self.mode.start(self.target, estimate, self.reference_rad)
 
     def update(self, estimate: Estimate, dt_s: float | None = None) -> np.ndarray:
@@ -115,8 +128,8 @@ class Autopilot:
         dt = self.dt_s if dt_s is None else dt_s
         if self.mode.start is not None and self.mode_state is None:
             self._start_mode(estimate)
-        reference, self.mode_state = self.mode.reference(
-            self.target, estimate, self.gains.get(self.mode.name), self.mode_state, dt)
+        reference, self.mode_state = self.mode.reference(self.target, estimate, self.gains,
+                                                         self.mode_state, dt)
         self.reference_rad = [float(a) for a in reference]
         command = control(self.attitude_gains, self.integrators, estimate.attitude_rad,
                           self.reference_rad, dt)

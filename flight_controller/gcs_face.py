@@ -229,7 +229,8 @@ class GroundStationFace:
         if autopilot.mode.start is None or math.isnan(autopilot.altitude_target_m):
             return None
         return targets.position_target_message(self.link.mav, self.boot_ms,
-                                               autopilot.altitude_target_m)
+                                               autopilot.altitude_target_m,
+                                               autopilot.lateral_target_m)
 
     def _gps_raw(self):
         gps = self.fc.gps_report
@@ -331,15 +332,19 @@ class GroundStationFace:
             return
         try:
             altitude = targets.altitude_from_position_target(msg)
+            lateral = targets.lateral_from_position_target(msg)
         except targets.TargetRefused as err:
             self.statustext(str(err))
             return
-        if altitude is None:
+        if altitude is None and lateral is None:
             return
-        if targets.sets_more_than_z(msg):
-            self.fc.warn("a position target set more than z: only its z is flown",
-                         "FC: position target: only z is flown")
-        self.fly_altitude(altitude)
+        if targets.sets_more_than_flown(msg):
+            self.fc.warn("a position target set more than z and y: only they are flown",
+                         "FC: position target: only z and y flown")
+        if lateral is None:
+            self.fly_altitude(altitude)
+        else:
+            self.fly_position(math.nan if altitude is None else altitude, lateral)
 
     def _change_altitude(self, msg) -> int:
         try:
@@ -361,7 +366,23 @@ class GroundStationFace:
         if abs(got - altitude_m) > 1e-3:
             self.statustext(f"FC: altitude {altitude_m:.0f} m out of reach, {got:.0f} m")
         if got != before:
-            self._send(self._position_target())
+            message = self._position_target()
+            if message is not None:
+                self._send(message)
+
+    def fly_position(self, altitude_m: float, lateral_m: float) -> None:
+        """Station keeping: position hold at altitude_m (NaN: the one it had) and lateral_m."""
+        autopilot = self.fc.autopilot
+        mode = autopilot.mode
+        before = (autopilot.altitude_target_m, autopilot.lateral_target_m)
+        got = autopilot.set_position_target(altitude_m, lateral_m)
+        self._say_mode_if_changed(mode)
+        if math.isfinite(altitude_m) and abs(got - altitude_m) > 1e-3:
+            self.statustext(f"FC: altitude {altitude_m:.0f} m out of reach, {got:.0f} m")
+        if (autopilot.altitude_target_m, autopilot.lateral_target_m) != before:
+            message = self._position_target()
+            if message is not None:
+                self._send(message)
 
     def _say_mode_if_changed(self, before) -> None:
         mode = self.fc.autopilot.mode

@@ -12,9 +12,14 @@ command the scripted station sends through the chain.
     altitude_m                              the altitude target (model z up, above the anchor;
                                             it selects altitude hold): in the chain
                                             SET_POSITION_TARGET_LOCAL_NED, z only (z = -altitude)
-    mode                                    a mode by name ("attitude", "altitude"; a mode that
-                                            holds altitude without a target holds the present
-                                            one): in the chain MAV_CMD_DO_SET_MODE
+    lateral_m                               station keeping at this cross-wind y (model Y = east;
+                                            it selects position hold at the altitude target it
+                                            had, or where it is): in the chain
+                                            SET_POSITION_TARGET_LOCAL_NED, y only
+    mode                                    a mode by name ("attitude", "altitude",
+                                            "position"; a mode that holds a position without a
+                                            target holds the present one): in the chain
+                                            MAV_CMD_DO_SET_MODE
 A new action: one entry here (and, if it needs a kind of command the station does not send yet,
 that kind in ground_station.py).
 """
@@ -51,6 +56,11 @@ class AltitudeTarget:
 
 
 @dataclass(frozen=True)
+class LateralTarget:
+    """Chain command: SET_POSITION_TARGET_LOCAL_NED with only y set (y = value, east)."""
+
+
+@dataclass(frozen=True)
 class ModeChange:
     """Chain command: MAV_CMD_DO_SET_MODE with the named mode's custom_mode."""
 
@@ -63,7 +73,7 @@ class ActionKey:
     high: float
     unit: str
     offline: Callable[[object, object], None]  # (offline.FlightState, value): what it changes
-    chain: Reference | Parameter | AltitudeTarget | ModeChange
+    chain: Reference | Parameter | AltitudeTarget | LateralTarget | ModeChange
     choices: tuple[str, ...] = ()
 
 
@@ -94,6 +104,10 @@ def _altitude(state, value: float) -> None:
     state.autopilot.set_altitude_target(value)
 
 
+def _lateral(state, value: float) -> None:
+    state.autopilot.set_position_target(math.nan, value)
+
+
 def _mode(state, value: str) -> None:
     state.autopilot.set_mode(value)
 
@@ -107,6 +121,7 @@ ACTIONS: dict[str, ActionKey] = {
     "wind_direction_deg": ActionKey(-360.0, 360.0, "deg", _wind_direction,
                                     Parameter("sitl", "SIM_WIND_DIR", wind_from_direction_deg)),
     "altitude_m": ActionKey(0.0, 1e5, "m", _altitude, AltitudeTarget()),
+    "lateral_m": ActionKey(-1e4, 1e4, "m", _lateral, LateralTarget()),
     "mode": ActionKey(0.0, 0.0, "", _mode, ModeChange(), choices=tuple(MODES)),
     **{name: ActionKey(f.metadata["min"], f.metadata["max"], f.metadata["unit"], _gain(name),
                        Parameter("fc", f.metadata["param"]))

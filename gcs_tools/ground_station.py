@@ -13,6 +13,8 @@ key becomes which command):
     AltitudeTarget           SET_POSITION_TARGET_LOCAL_NED (z only, z = -altitude), resent until
                              a POSITION_TARGET_LOCAL_NED echo agrees (or reports a new target:
                              the flight controller flies an unreachable one at the nearest)
+    LateralTarget            SET_POSITION_TARGET_LOCAL_NED (y only), resent until the echo's y
+                             agrees
     ModeChange               MAV_CMD_DO_SET_MODE with the mode's custom_mode, resent until the
                              HEARTBEAT reports it
 A newer command of another kind of target replaces an unconfirmed one (an attitude target
@@ -42,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flight_controller.modes import ATTITUDE, MODES
-from flight_controller.position_targets import Z_ONLY
+from flight_controller.position_targets import Y_IGNORE, Z_IGNORE, Z_ONLY
 from mavlink_io import conventions
 from mavlink_io.conventions import model_direction_deg
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
@@ -54,15 +56,17 @@ from mavlink_io.identity import (
     TETHER_TENSION_NAME,
 )
 
-from .actions import ACTIONS, AltitudeTarget, ModeChange, Parameter, Reference
+from .actions import ACTIONS, AltitudeTarget, LateralTarget, ModeChange, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
 from .scene import SCENE, TRANSFORMS, Scene
 from .tlog import TelemetryLog
 
 RESEND_S = 0.5
 SCENE_INTERVAL_S = 0.5
-ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5, "mode": 0.0}
-MODE_KINDS = ("altitude", "mode")  # commands that leave attitude mode
+ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5,
+                  "lateral": 1e-5, "mode": 0.0}
+MODE_KINDS = ("altitude", "lateral", "mode")  # commands that leave attitude mode
+Y_ONLY = (Z_ONLY | Z_IGNORE) & ~Y_IGNORE  # SET_POSITION_TARGET_LOCAL_NED with only y set
 REFERENCE_NAMES = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
 IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
@@ -236,6 +240,8 @@ class ScriptedStation:
                 self.altitude_target_m = math.nan  # no altitude target is flown
         elif kind == "POSITION_TARGET_LOCAL_NED":
             self._altitude_echo(-float(msg.z))
+            if not msg.type_mask & Y_IGNORE:
+                self._confirm("fc", "lateral", float(msg.y))
 
     # --- what other stations did ------------------------------------------------------------
     def _station_event(self, what: str, **details) -> None:
@@ -323,6 +329,8 @@ class ScriptedStation:
                 reference_changed = True
             elif isinstance(command, AltitudeTarget):
                 self._queue(Pending("altitude", "fc", "altitude", float(value)))
+            elif isinstance(command, LateralTarget):
+                self._queue(Pending("lateral", "fc", "lateral", float(value)))
             elif isinstance(command, ModeChange):
                 self._queue(Pending("mode", "fc", "mode", MODES[value].custom_mode))
             elif isinstance(command, Parameter):
@@ -336,7 +344,7 @@ class ScriptedStation:
         replaced = {}
         for key in changes:
             command = ACTIONS[key].chain
-            if isinstance(command, (AltitudeTarget, ModeChange)):
+            if isinstance(command, (AltitudeTarget, LateralTarget, ModeChange)):
                 continue
             name = (REFERENCE_NAMES[command.index] if isinstance(command, Reference)
                     else command.name)
@@ -380,11 +388,13 @@ class ScriptedStation:
         command.sent_wall = time.monotonic()
 
     def _mode_message(self, link, command: Pending):
-        if command.kind == "altitude":
+        if command.kind in ("altitude", "lateral"):
+            altitude = command.kind == "altitude"
             return link.mav.set_position_target_local_ned_encode(
                 int(self.t_s * 1000) & 0xFFFFFFFF, SYSTEM_ID, FC_COMPONENT_ID,
-                mavlink.MAV_FRAME_LOCAL_NED, Z_ONLY, 0.0, 0.0, -command.value, 0.0, 0.0, 0.0,
-                0.0, 0.0, 0.0, 0.0, 0.0)
+                mavlink.MAV_FRAME_LOCAL_NED, Z_ONLY if altitude else Y_ONLY, 0.0,
+                0.0 if altitude else command.value, -command.value if altitude else 0.0, 0.0,
+                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         return link.mav.command_long_encode(SYSTEM_ID, FC_COMPONENT_ID,
                                             mavlink.MAV_CMD_DO_SET_MODE, 0,
                                             mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,

@@ -180,3 +180,27 @@ def test_do_change_altitude_and_do_set_mode(face):
     assert _command(fc, sent, mavlink.MAV_CMD_DO_SET_MODE, 1, 2 << 16) == \
         mavlink.MAV_RESULT_ACCEPTED
     assert fc.autopilot.mode is ALTITUDE and math.isnan(fc.autopilot.altitude_target_m)
+
+
+# --- station keeping (position hold) ----------------------------------------------------------
+def test_a_z_and_y_position_target_selects_position_hold_and_is_echoed(face):
+    fc, sent = face
+    _position_target(fc, -900.0, mask=Z_ONLY & ~mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE)
+    assert fc.autopilot.mode.name == "position" and fc.autopilot.altitude_target_m == 900.0
+    assert fc.autopilot.lateral_target_m == 0.0
+    echo = _echoes(sent)[-1]
+    assert (echo.z, echo.y) == (-900.0, 0.0)
+    assert not echo.type_mask & mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE
+    assert fc.face._build(mavlink.MAVLINK_MSG_ID_HEARTBEAT).custom_mode == 3 << 16
+
+
+def test_position_hold_rolls_toward_its_lateral_target():
+    autopilot = Autopilot(target_rad=(0.0, math.radians(4.5), 0.0))
+    autopilot.set_position_target(900.0, 10.0)  # 10 m toward +y: roll negative
+    autopilot.update(_estimate(z=900.0))
+    xi_r, beta_r, _ = autopilot.reference_rad
+    assert xi_r < 0.0 and math.degrees(beta_r) == pytest.approx(4.5)
+    autopilot.set_position_target(math.nan, -1000.0)  # far: the roll bound, altitude kept
+    autopilot.update(_estimate(z=900.0))
+    assert math.degrees(autopilot.reference_rad[0]) == pytest.approx(5.0)
+    assert autopilot.altitude_target_m == 900.0

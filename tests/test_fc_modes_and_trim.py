@@ -74,7 +74,7 @@ def test_given_initial_brakes_win_and_a_different_trim_is_reported(fc_factory):
 
 HOLD = Mode("hold", 7 << 16, None,
             lambda target, estimate, gains, state, dt: (target.attitude_rad, state),
-            mavlink.MAV_STANDARD_MODE_POSITION_HOLD)
+            mavlink.MAV_STANDARD_MODE_ORBIT)
 
 
 @pytest.fixture()
@@ -87,11 +87,13 @@ def with_hold(monkeypatch):
 def test_every_registered_mode_is_listed(with_hold):
     listed = mode_protocol.available_modes(0)
     assert [(m.mode_index, m.number_modes, m.mode_name, m.custom_mode) for m in listed] == \
-        [(1, 3, "ATTITUDE", 6 << 16), (2, 3, "ALTITUDE", 2 << 16), (3, 3, "HOLD", 7 << 16)]
+        [(1, 4, "ATTITUDE", 6 << 16), (2, 4, "ALTITUDE", 2 << 16), (3, 4, "POSITION", 3 << 16),
+         (4, 4, "HOLD", 7 << 16)]
     assert listed[1].standard_mode == mavlink.MAV_STANDARD_MODE_ALTITUDE_HOLD
     assert listed[2].standard_mode == mavlink.MAV_STANDARD_MODE_POSITION_HOLD
-    assert [m.mode_name for m in mode_protocol.available_modes(3)] == ["HOLD"]
-    assert mode_protocol.available_modes(4) == []
+    assert listed[3].standard_mode == mavlink.MAV_STANDARD_MODE_ORBIT
+    assert [m.mode_name for m in mode_protocol.available_modes(4)] == ["HOLD"]
+    assert mode_protocol.available_modes(5) == []
 
 
 @pytest.mark.parametrize("param2, param3, expected", [
@@ -123,7 +125,7 @@ def test_commands_select_modes_and_refuse_unknown_ones(fc_factory, with_hold):
     assert command(mavlink.MAV_CMD_DO_SET_MODE, 1, 6, 0) == mavlink.MAV_RESULT_ACCEPTED
     assert fc.autopilot.mode.name == "attitude"
     assert command(mavlink.MAV_CMD_DO_SET_STANDARD_MODE,
-                   mavlink.MAV_STANDARD_MODE_POSITION_HOLD) == mavlink.MAV_RESULT_ACCEPTED
+                   mavlink.MAV_STANDARD_MODE_ORBIT) == mavlink.MAV_RESULT_ACCEPTED
     assert fc.autopilot.mode is HOLD
     assert command(mavlink.MAV_CMD_DO_SET_STANDARD_MODE,
                    mavlink.MAV_STANDARD_MODE_LAND) == mavlink.MAV_RESULT_DENIED
@@ -152,9 +154,9 @@ def test_qgroundcontrols_standard_modes_requests_are_answered(fc_factory, with_h
         if mode.mode_index >= mode.number_modes:
             break
         index += 1
-    assert names == ["ATTITUDE", "ALTITUDE", "HOLD"]
+    assert names == ["ATTITUDE", "ALTITUDE", "POSITION", "HOLD"]
     msg = fc.face.link.mav.command_long_encode(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 4, 0, 0,
+                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 5, 0, 0,
                                                0, 0, 0)
     fc.face.handle(_decoded(msg, 255, 190), ("127.0.0.1", 1))
-    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no fourth mode
+    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no fifth mode

@@ -50,3 +50,11 @@ def test_altitude_hold_through_a_wind_step_meets_its_checks():
     after = run.timeseries["t_s"] >= 50.0
     print(f"wind step under altitude hold: peak |error| {abs(error[after]).max():.2f} m")
     assert abs(error[after]).max() < 15.0
+
+
+def test_station_keeping_through_a_wind_turn_meets_its_checks():
+    scenario, run = _flown("station_keeping")
+    assert not _failed_checks(scenario, run)
+    y = run.timeseries["y_c_m"]
+    print(f"station keeping through a 10-deg wind turn: peak |y| {abs(y).max():.2f} m")
+    assert abs(y).max() < 25.0

@@ -18,7 +18,7 @@ from tests.test_compat_mavproxy import MAVPROXY, feed, mavproxy
 pytestmark = pytest.mark.skipif(MAVPROXY is None, reason="MAVProxy is not installed")
 HOLD = Mode("hold", 7 << 16, None,
             lambda target, estimate, gains, state, dt: (target.attitude_rad, state),
-            mavlink.MAV_STANDARD_MODE_POSITION_HOLD)
+            mavlink.MAV_STANDARD_MODE_ORBIT)
 COMMANDS = [(6, "mode"), (0, "mode HOLD"), (3, "mode 12345"), (2, "mode ATTITUDE"), (3, "exit")]
 
 
@@ -44,8 +44,8 @@ def session(tmp_path, monkeypatch):
 
 def test_mavproxy_lists_and_switches_every_registered_mode(session):
     output, seen, fc = session
-    assert "autogyro: modes ATTITUDE, ALTITUDE, HOLD" in output
-    assert "Available modes:  ATTITUDE, ALTITUDE, HOLD" in output
+    assert "autogyro: modes ATTITUDE, ALTITUDE, POSITION, HOLD" in output
+    assert "Available modes:  ATTITUDE, ALTITUDE, POSITION, HOLD" in output
     assert seen == ["hold", None, "attitude"]  # the unknown 12345 named no mode
     assert "Mode HOLD" in output and "DO_SET_MODE: DENIED" in output
     assert fc.autopilot.mode.name == "attitude"

@@ -1,7 +1,8 @@
 """The flight modes, registered once. A new mode: its module here and one entry in MODES.
 
 The attitude mode's gains (AttitudeGains, the paper's inner loops) act in every mode; the
-altitude mode's outer loop (altitude.py) chooses beta_r for them."""
+altitude mode's outer loop (altitude.py) chooses beta_r for them, position hold's (position.py)
+beta_r and xi_r."""
 
 from __future__ import annotations
 
@@ -10,8 +11,9 @@ from dataclasses import fields
 from .altitude import ALTITUDE
 from .attitude_mode import ATTITUDE
 from .base import Estimate, Mode, Target
+from .position import POSITION
 
-MODES: dict[str, Mode] = {m.name: m for m in (ATTITUDE, ALTITUDE)}
+MODES: dict[str, Mode] = {m.name: m for m in (ATTITUDE, ALTITUDE, POSITION)}
 BY_CUSTOM_MODE: dict[int, Mode] = {m.custom_mode: m for m in MODES.values()}
 
 #: MAVLink parameter name -> (mode name, gains field name), for every mode's gains.
@@ -25,4 +27,4 @@ GAIN_FIELDS = {f.name: f for mode in MODES.values() if mode.gains_type is not No
 assert len(GAIN_FIELDS) == len(GAIN_PARAMETERS), "gain names are unique across modes"
 
 __all__ = ["Estimate", "Mode", "Target", "MODES", "BY_CUSTOM_MODE", "GAIN_PARAMETERS",
-           "GAIN_FIELDS", "ATTITUDE", "ALTITUDE"]
+           "GAIN_FIELDS", "ATTITUDE", "ALTITUDE", "POSITION"]

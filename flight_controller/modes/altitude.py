@@ -109,5 +109,10 @@ def pitch_for_altitude(target: Target, estimate: Estimate, gains: AltitudeGains,
     return (xi_r, math.radians(beta_r), chi_r), AltitudeState(integral, clipped)
 
 
-ALTITUDE = Mode("altitude", PX4_ALTCTL, AltitudeGains, pitch_for_altitude,
-                STANDARD_ALTITUDE_HOLD, start_altitude)
+def _hold_altitude(target: Target, estimate: Estimate, gains, state: AltitudeState,
+                   dt_s: float) -> tuple:
+    return pitch_for_altitude(target, estimate, gains["altitude"], state, dt_s)
+
+
+ALTITUDE = Mode("altitude", PX4_ALTCTL, AltitudeGains, _hold_altitude, STANDARD_ALTITUDE_HOLD,
+                start_altitude)

@@ -35,9 +35,11 @@ class Target(NamedTuple):
 class Mode:
     """reference(target, estimate, gains, state, dt_s) -> ((xi_r, beta_r, chi_r), state): the
     attitude (rad) the inner loops hold this update, and the outer loop's state for the next.
-    target is a Target; gains an instance of gains_type (None for a mode without gains of its
-    own); state is what start(target, estimate, reference_rad) made when the mode was entered
-    (None for a mode without state): an outer loop's integrator lives there, not in the gains.
+    target is a Target; gains every mode's gains by mode name (a mode reads its own, an instance
+    of its gains_type, and may read another's: position hold flies altitude hold's loop with
+    altitude hold's gains); state is what start(target, estimate, reference_rad) made when the
+    mode was entered (None for a mode without state): an outer loop's integrator lives there,
+    not in the gains.
     reference_rad at start is the reference the inner loops held until then, so an outer loop
     can take over without a jump. gains_type is a frozen dataclass whose fields are made with
     attitude.gain(...), so that they become MAVLink parameters and scenario [controller] keys
