@@ -20,6 +20,7 @@ from .modes import GAIN_FIELDS, GAIN_PARAMETERS, MODES, POSITION, Estimate, Targ
 from .modes.altitude import reachable_z
 
 CONTROL_RATE_RANGE_HZ = (1.0, 250.0)
+HOLDS_ALTITUDE = ("altitude", "position")  # the modes that fly an altitude target
 
 
 def default_gains() -> dict[str, object]:
@@ -117,7 +118,7 @@ class Autopilot:
     def _start_mode(self, estimate: Estimate) -> None:
         """The active mode's outer loop takes over from the reference held until now; with no
         altitude target yet, it holds the present altitude."""
-        if math.isnan(self.altitude_target_m):
+        if math.isnan(self.altitude_target_m) and self.mode.name in HOLDS_ALTITUDE:
             self.set_altitude_target(float(estimate.position_m[2]), select=False)
         if math.isnan(self.lateral_target_m) and self.mode is POSITION:
             self.lateral_target_m = float(estimate.position_m[1])

@@ -48,6 +48,7 @@ from mavlink_io.parameters import ParameterServer
 
 from . import mode_protocol
 from . import position_targets as targets
+from .autopilot import HOLDS_ALTITUDE
 from .parameters import REFERENCE_LIMITS_DEG, ParameterTable
 from .sim_relay import SimRelay
 
@@ -226,7 +227,7 @@ class GroundStationFace:
     def _position_target(self):
         """The active altitude target's echo, or None (no mode holds one)."""
         autopilot = self.fc.autopilot
-        if autopilot.mode.start is None or math.isnan(autopilot.altitude_target_m):
+        if autopilot.mode.name not in HOLDS_ALTITUDE or math.isnan(autopilot.altitude_target_m):
             return None
         return targets.position_target_message(self.link.mav, self.boot_ms,
                                                autopilot.altitude_target_m,

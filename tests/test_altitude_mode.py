@@ -204,3 +204,23 @@ def test_position_hold_rolls_toward_its_lateral_target():
     autopilot.update(_estimate(z=900.0))
     assert math.degrees(autopilot.reference_rad[0]) == pytest.approx(5.0)
     assert autopilot.altitude_target_m == 900.0
+
+
+# --- maximum altitude --------------------------------------------------------------------------
+def test_the_wind_is_read_from_the_maps_tension_and_the_top_follows_it():
+    from flight_controller.modes.max_altitude import top_beta_deg, wind_from_tension
+    assert wind_from_tension(4.5, 396.6) == pytest.approx(10.0)
+    assert wind_from_tension(6.5, 1203.4) == pytest.approx(11.0)
+    assert wind_from_tension(6.75, (1562.9 + 1747.9) / 2) == pytest.approx(12.0)
+    assert wind_from_tension(4.5, 5000.0) == 12.0  # held to the map
+    assert top_beta_deg(10.0) == pytest.approx(8.53) and top_beta_deg(12.0) == pytest.approx(6.48)
+
+
+def test_maximum_altitude_moves_beta_r_at_its_rate_toward_the_top():
+    autopilot = Autopilot(target_rad=(0.0, math.radians(4.5), 0.0))
+    assert autopilot.set_mode("max_altitude")
+    for _ in range(100):  # 1 s at 100 Hz
+        autopilot.update(_estimate(z=876.5, beta_deg=4.5, tension=396.6))
+    assert math.degrees(autopilot.reference_rad[1]) == pytest.approx(4.5 + 0.02, abs=1e-6)
+    assert math.isnan(autopilot.altitude_target_m)  # no altitude target is flown
+    assert BY_CUSTOM_MODE[4 << 16 | 3 << 24].name == "max_altitude"

@@ -87,13 +87,13 @@ def with_hold(monkeypatch):
 def test_every_registered_mode_is_listed(with_hold):
     listed = mode_protocol.available_modes(0)
     assert [(m.mode_index, m.number_modes, m.mode_name, m.custom_mode) for m in listed] == \
-        [(1, 4, "ATTITUDE", 6 << 16), (2, 4, "ALTITUDE", 2 << 16), (3, 4, "POSITION", 3 << 16),
-         (4, 4, "HOLD", 7 << 16)]
+        [(1, 5, "ATTITUDE", 6 << 16), (2, 5, "ALTITUDE", 2 << 16), (3, 5, "POSITION", 3 << 16),
+         (4, 5, "MAX_ALTITUDE", 4 << 16 | 3 << 24), (5, 5, "HOLD", 7 << 16)]
     assert listed[1].standard_mode == mavlink.MAV_STANDARD_MODE_ALTITUDE_HOLD
     assert listed[2].standard_mode == mavlink.MAV_STANDARD_MODE_POSITION_HOLD
-    assert listed[3].standard_mode == mavlink.MAV_STANDARD_MODE_ORBIT
-    assert [m.mode_name for m in mode_protocol.available_modes(4)] == ["HOLD"]
-    assert mode_protocol.available_modes(5) == []
+    assert listed[4].standard_mode == mavlink.MAV_STANDARD_MODE_ORBIT
+    assert [m.mode_name for m in mode_protocol.available_modes(5)] == ["HOLD"]
+    assert mode_protocol.available_modes(6) == []
 
 
 @pytest.mark.parametrize("param2, param3, expected", [
@@ -154,9 +154,9 @@ def test_qgroundcontrols_standard_modes_requests_are_answered(fc_factory, with_h
         if mode.mode_index >= mode.number_modes:
             break
         index += 1
-    assert names == ["ATTITUDE", "ALTITUDE", "POSITION", "HOLD"]
+    assert names == ["ATTITUDE", "ALTITUDE", "POSITION", "MAX_ALTITUDE", "HOLD"]
     msg = fc.face.link.mav.command_long_encode(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 5, 0, 0,
+                                               mode_protocol.MSG_ID_AVAILABLE_MODES, 6, 0, 0,
                                                0, 0, 0)
     fc.face.handle(_decoded(msg, 255, 190), ("127.0.0.1", 1))
-    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no fifth mode
+    assert sent[-1].result == mavlink.MAV_RESULT_DENIED  # no sixth mode

@@ -23,7 +23,8 @@ def test_every_gain_limit_and_rate_is_a_parameter(table):
                            "U_MIN_NM", "U_MAX_NM", "ALT_KP", "ALT_KI", "ALT_KD",
                            "ALT_BETA_MIN", "ALT_BETA_MAX", "ALT_TENSION_MAX", "ALT_Z_MIN",
                            "ALT_Z_MAX", "POS_KP_Y", "POS_KI_Y", "POS_KD_Y", "POS_XI_MAX",
-                           "CTRL_RATE_HZ", "GCS_TIMEOUT_S",
+                           "MAX_WIND_TAU", "MAX_BETA_RATE", "MAX_BETA_MARGIN", "CTRL_RATE_HZ",
+                           "GCS_TIMEOUT_S",
                            "REF_BETA_MIN", "REF_BETA_MAX", "REF_XI_MIN", "REF_XI_MAX",
                            "REF_CHI_MIN", "REF_CHI_MAX"]
     assert table.get("KP_BETA") == 100.0 and table.get("U_MIN_NM") == -1.0

@@ -15,7 +15,7 @@ from mavlink_io.endpoint import mavlink, mavlink_text
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 
-N_PARAMS = 31  # 28 own, the SITL's 3 relayed (listed from the start)
+N_PARAMS = 34  # 31 own, the SITL's 3 relayed (listed from the start)
 
 
 @pytest.fixture(scope="module")

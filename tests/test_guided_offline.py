@@ -58,3 +58,7 @@ def test_station_keeping_through_a_wind_turn_meets_its_checks():
     y = run.timeseries["y_c_m"]
     print(f"station keeping through a 10-deg wind turn: peak |y| {abs(y).max():.2f} m")
     assert abs(y).max() < 25.0
+
+
+def test_maximum_altitude_follows_the_top_through_a_wind_ramp():
+    assert not _failed_checks(*_flown("max_altitude_ramp"))

@@ -44,8 +44,8 @@ def session(tmp_path, monkeypatch):
 
 def test_mavproxy_lists_and_switches_every_registered_mode(session):
     output, seen, fc = session
-    assert "autogyro: modes ATTITUDE, ALTITUDE, POSITION, HOLD" in output
-    assert "Available modes:  ATTITUDE, ALTITUDE, POSITION, HOLD" in output
+    assert "autogyro: modes ATTITUDE, ALTITUDE, POSITION, MAX_ALTITUDE, HOLD" in output
+    assert "Available modes:  ATTITUDE, ALTITUDE, POSITION, MAX_ALTITUDE, HOLD" in output
     assert seen == ["hold", None, "attitude"]  # the unknown 12345 named no mode
     assert "Mode HOLD" in output and "DO_SET_MODE: DENIED" in output
     assert fc.autopilot.mode.name == "attitude"

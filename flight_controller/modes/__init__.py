@@ -11,9 +11,10 @@ from dataclasses import fields
 from .altitude import ALTITUDE
 from .attitude_mode import ATTITUDE
 from .base import Estimate, Mode, Target
+from .max_altitude import MAX_ALTITUDE
 from .position import POSITION
 
-MODES: dict[str, Mode] = {m.name: m for m in (ATTITUDE, ALTITUDE, POSITION)}
+MODES: dict[str, Mode] = {m.name: m for m in (ATTITUDE, ALTITUDE, POSITION, MAX_ALTITUDE)}
 BY_CUSTOM_MODE: dict[int, Mode] = {m.custom_mode: m for m in MODES.values()}
 
 #: MAVLink parameter name -> (mode name, gains field name), for every mode's gains.
@@ -27,4 +28,4 @@ GAIN_FIELDS = {f.name: f for mode in MODES.values() if mode.gains_type is not No
 assert len(GAIN_FIELDS) == len(GAIN_PARAMETERS), "gain names are unique across modes"
 
 __all__ = ["Estimate", "Mode", "Target", "MODES", "BY_CUSTOM_MODE", "GAIN_PARAMETERS",
-           "GAIN_FIELDS", "ATTITUDE", "ALTITUDE", "POSITION"]
+           "GAIN_FIELDS", "ATTITUDE", "ALTITUDE", "POSITION", "MAX_ALTITUDE"]
