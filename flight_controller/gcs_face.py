@@ -19,9 +19,10 @@ In: SET_ATTITUDE_TARGET sets the target (beta_r, xi_r, chi_r) through the MAVLin
 (pitch = beta, roll = -xi, yaw = -chi; docs/model.md), honouring type_mask bit 7 (ignore
 attitude) and selecting attitude mode; a zero quaternion or a reference outside the limits is
 refused with a STATUSTEXT. SET_POSITION_TARGET_LOCAL_NED with z set and MAV_CMD_DO_CHANGE_ALTITUDE
-set the altitude target and select altitude hold (position_targets.py); a target outside
-ALT_Z_MIN..ALT_Z_MAX is flown at the nearest of them, said by STATUSTEXT; POSITION_TARGET_LOCAL_NED
-(1 Hz, and at once on a change) echoes the active altitude target while altitude hold flies.
+set the altitude target and select altitude hold (position_targets.py); with y set too (or y
+alone) position hold (station keeping) at that y; a target outside ALT_Z_MIN..ALT_Z_MAX is
+flown at the nearest of them, said by STATUSTEXT; POSITION_TARGET_LOCAL_NED (1 Hz, and at once
+on a change) echoes the active target while altitude or position hold flies.
 COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES,
 SET_MESSAGE_INTERVAL, DO_SET_MODE and DO_SET_STANDARD_MODE (a registered mode is ACCEPTED and
 selected, anything else DENIED), ARM/DISARM and PREFLIGHT_STORAGE (param1 = 1 saves the
