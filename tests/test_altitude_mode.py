@@ -224,3 +224,12 @@ def test_maximum_altitude_moves_beta_r_at_its_rate_toward_the_top():
     assert math.degrees(autopilot.reference_rad[1]) == pytest.approx(4.5 + 0.02, abs=1e-6)
     assert math.isnan(autopilot.altitude_target_m)  # no altitude target is flown
     assert BY_CUSTOM_MODE[4 << 16 | 3 << 24].name == "max_altitude"
+
+
+def test_a_target_that_sets_more_than_is_flown_is_taken_for_its_z_and_said_once(face):
+    fc, sent = face
+    everything = 0  # x, y, z, velocities, accelerations, yaw: all set
+    _position_target(fc, -905.0, mask=everything)
+    _position_target(fc, -906.0, mask=everything)
+    assert fc.autopilot.mode.name == "position" and fc.autopilot.altitude_target_m == 906.0
+    assert sum("only z and y flown" in t for t in sent if isinstance(t, str)) == 1
