@@ -117,6 +117,7 @@ class ScriptedStation:
         self.reference_confirmed = False  # the FC has echoed this run's first reference
         self.custom_mode: int | None = None  # the FC's mode (HEARTBEAT)
         self.altitude_target_m = math.nan  # the FC's POSITION_TARGET_LOCAL_NED echo
+        self.commanded_mode: int | None = None  # the mode this run's latest command selects
         self.parameters: dict[str, float] = {}  # last known values, by MAVLink name
         self.by_station: dict[str, float] = {}  # what another station set, not yet replaced
         self.record_interval_s = record_interval_s
@@ -265,7 +266,8 @@ class ScriptedStation:
             reference_deg=list(active))
 
     def _watch_mode(self, custom_mode: int) -> None:
-        if self.custom_mode is not None and custom_mode != self.custom_mode:
+        if self.custom_mode is not None and custom_mode not in (self.custom_mode,
+                                                                self.commanded_mode):
             mode = next((m.name for m in MODES.values() if m.custom_mode == custom_mode),
                         f"custom mode {custom_mode}")
             self._station_event(f"mode {mode}", mode=mode)
@@ -324,6 +326,7 @@ class ScriptedStation:
                 self.wind_speed = value  # recorded beside the truth
             elif key == "wind_direction_deg":
                 self.wind_direction = value
+            self._note_mode(command, value)
             if isinstance(command, Reference):
                 self.reference_deg[command.index] = value
                 reference_changed = True
@@ -337,7 +340,16 @@ class ScriptedStation:
                 self._queue(Pending("param", command.target, command.name,
                                     command.to_param(value)))
         if reference_changed:
+            self.commanded_mode = ATTITUDE.custom_mode
             self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
+
+    def _note_mode(self, command, value) -> None:
+        """The mode a command selects (the latest kind of target chooses it), so that the
+        HEARTBEAT's change is not taken for another station's."""
+        selects = {Reference: "attitude", AltitudeTarget: "altitude", LateralTarget: "position"}
+        name = value if isinstance(command, ModeChange) else selects.get(type(command))
+        if name is not None:
+            self.commanded_mode = MODES[name].custom_mode
 
     def _overrides(self, changes: dict) -> dict:
         """Which of another station's values this action replaces (and forgets them)."""
