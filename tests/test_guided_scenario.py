@@ -42,3 +42,4 @@ def test_through_the_chain_passes_and_flies_altitude_hold(chain_summary):
     target = series["z_target_m"]
     assert np.nanmax(target) == pytest.approx(896.5, abs=1e-3)
     assert any("mode ALTITUDE" in t for t in summary["chain"]["statustexts"])
+    assert not [e for e in summary["station_events"] if e["what"].startswith("mode")]  # ours
