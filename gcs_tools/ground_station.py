@@ -10,6 +10,16 @@ key becomes which command):
                              map of docs/model.md), resent until its ATTITUDE_TARGET echo agrees
     Parameter                PARAM_SET to the flight controller or to the SITL's truth port,
                              resent until its PARAM_VALUE echo agrees
+    AltitudeTarget           SET_POSITION_TARGET_LOCAL_NED (z only, z = -altitude), resent until
+                             a POSITION_TARGET_LOCAL_NED echo agrees (or reports a new target:
+                             the flight controller flies an unreachable one at the nearest)
+    LateralTarget            SET_POSITION_TARGET_LOCAL_NED (y only), resent until the echo's y
+                             agrees
+    ModeChange               MAV_CMD_DO_SET_MODE with the mode's custom_mode, resent until the
+                             HEARTBEAT reports it
+A newer command of another kind of target replaces an unconfirmed one (an attitude target
+selects attitude mode, an altitude target or mode change another), so a late resend cannot
+undo it.
 
 What the vehicle was told, whoever told it: the active reference is the one the flight
 controller reports (ATTITUDE_TARGET, logged on /controller; the live /truth records carry the
@@ -34,6 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flight_controller.modes import ATTITUDE, MODES
+from flight_controller.position_targets import Y_IGNORE, Z_IGNORE, Z_ONLY
 from mavlink_io import conventions
 from mavlink_io.conventions import model_direction_deg
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
@@ -45,14 +56,17 @@ from mavlink_io.identity import (
     TETHER_TENSION_NAME,
 )
 
-from .actions import ACTIONS, Parameter, Reference
+from .actions import ACTIONS, AltitudeTarget, LateralTarget, ModeChange, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
 from .scene import SCENE, TRANSFORMS, Scene
 from .tlog import TelemetryLog
 
 RESEND_S = 0.5
 SCENE_INTERVAL_S = 0.5
-ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4}
+ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5,
+                  "lateral": 1e-5, "mode": 0.0}
+MODE_KINDS = ("altitude", "lateral", "mode")  # commands that leave attitude mode
+Y_ONLY = (Z_ONLY | Z_IGNORE) & ~Y_IGNORE  # SET_POSITION_TARGET_LOCAL_NED with only y set
 REFERENCE_NAMES = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
 IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
@@ -64,7 +78,7 @@ IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNOR
 class Pending:
     """A command not yet confirmed by its echo."""
 
-    kind: str  # "attitude" or "param"
+    kind: str  # "attitude", "param", "altitude" or "mode"
     target: str  # "fc" or "sitl"
     name: str
     value: float | list
@@ -102,6 +116,8 @@ class ScriptedStation:
         self.active_deg: list[float] | None = None  # the reference the FC reports
         self.reference_confirmed = False  # the FC has echoed this run's first reference
         self.custom_mode: int | None = None  # the FC's mode (HEARTBEAT)
+        self.altitude_target_m = math.nan  # the FC's POSITION_TARGET_LOCAL_NED echo
+        self.commanded_mode: int | None = None  # the mode this run's latest command selects
         self.parameters: dict[str, float] = {}  # last known values, by MAVLink name
         self.by_station: dict[str, float] = {}  # what another station set, not yet replaced
         self.record_interval_s = record_interval_s
@@ -180,6 +196,8 @@ class ScriptedStation:
         record["beta_ref_deg"] = beta_ref
         record["beta_error_deg"] = record["beta_deg"] - beta_ref
         record["wind_speed_m_per_s"] = self.wind_speed
+        record["z_target_m"] = self.altitude_target_m
+        record["z_error_m"] = record.get("z_c_m", math.nan) - self.altitude_target_m
         self.log.record("/truth", self.t_ns, record)
         self.counters.truth_samples += 1
         if self.t_s >= self._next_scene:
@@ -218,6 +236,13 @@ class ScriptedStation:
             self._statustext("fc", msg)
         elif kind == "HEARTBEAT" and msg.get_srcComponent() == FC_COMPONENT_ID:
             self._watch_mode(msg.custom_mode)
+            self._confirm("fc", "mode", msg.custom_mode)
+            if msg.custom_mode == ATTITUDE.custom_mode:
+                self.altitude_target_m = math.nan  # no altitude target is flown
+        elif kind == "POSITION_TARGET_LOCAL_NED":
+            self._altitude_echo(-float(msg.z))
+            if not msg.type_mask & Y_IGNORE:
+                self._confirm("fc", "lateral", float(msg.y))
 
     # --- what other stations did ------------------------------------------------------------
     def _station_event(self, what: str, **details) -> None:
@@ -241,11 +266,20 @@ class ScriptedStation:
             reference_deg=list(active))
 
     def _watch_mode(self, custom_mode: int) -> None:
-        if self.custom_mode is not None and custom_mode != self.custom_mode:
+        if self.custom_mode is not None and custom_mode not in (self.custom_mode,
+                                                                self.commanded_mode):
             mode = next((m.name for m in MODES.values() if m.custom_mode == custom_mode),
                         f"custom mode {custom_mode}")
             self._station_event(f"mode {mode}", mode=mode)
         self.custom_mode = custom_mode
+
+    def _altitude_echo(self, altitude_m: float) -> None:
+        """The FC's active altitude target: confirms the pending one if it agrees, or if it is a
+        new target (an unreachable one is flown at the nearest reachable altitude)."""
+        new = not abs(altitude_m - self.altitude_target_m) <= 1e-3
+        self.altitude_target_m = altitude_m
+        if not self._confirm("fc", "altitude", altitude_m) and new:
+            self.pending = [p for p in self.pending if p.kind != "altitude"]
 
     def _parameter_echo(self, name: str, value: float) -> None:
         """A PARAM_VALUE: the echo of this run's command, or news of another station's."""
@@ -292,20 +326,38 @@ class ScriptedStation:
                 self.wind_speed = value  # recorded beside the truth
             elif key == "wind_direction_deg":
                 self.wind_direction = value
+            self._note_mode(command, value)
             if isinstance(command, Reference):
                 self.reference_deg[command.index] = value
                 reference_changed = True
+            elif isinstance(command, AltitudeTarget):
+                self._queue(Pending("altitude", "fc", "altitude", float(value)))
+            elif isinstance(command, LateralTarget):
+                self._queue(Pending("lateral", "fc", "lateral", float(value)))
+            elif isinstance(command, ModeChange):
+                self._queue(Pending("mode", "fc", "mode", MODES[value].custom_mode))
             elif isinstance(command, Parameter):
                 self._queue(Pending("param", command.target, command.name,
                                     command.to_param(value)))
         if reference_changed:
+            self.commanded_mode = ATTITUDE.custom_mode
             self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
+
+    def _note_mode(self, command, value) -> None:
+        """The mode a command selects (the latest kind of target chooses it), so that the
+        HEARTBEAT's change is not taken for another station's."""
+        selects = {Reference: "attitude", AltitudeTarget: "altitude", LateralTarget: "position"}
+        name = value if isinstance(command, ModeChange) else selects.get(type(command))
+        if name is not None:
+            self.commanded_mode = MODES[name].custom_mode
 
     def _overrides(self, changes: dict) -> dict:
         """Which of another station's values this action replaces (and forgets them)."""
         replaced = {}
         for key in changes:
             command = ACTIONS[key].chain
+            if isinstance(command, (AltitudeTarget, LateralTarget, ModeChange)):
+                continue
             name = (REFERENCE_NAMES[command.index] if isinstance(command, Reference)
                     else command.name)
             if name in self.by_station:
@@ -313,8 +365,11 @@ class ScriptedStation:
         return replaced
 
     def _queue(self, command: Pending) -> None:
+        superseded = MODE_KINDS if command.kind == "attitude" else (
+            ("attitude",) if command.kind in MODE_KINDS else ())
         self.pending = [p for p in self.pending
-                        if (p.target, p.name) != (command.target, command.name)]
+                        if (p.target, p.name) != (command.target, command.name)
+                        and p.kind not in superseded]
         self.pending.append(command)
         self._send(command)
 
@@ -323,7 +378,9 @@ class ScriptedStation:
         address = self.fc_address if command.target == "fc" else self.sitl_address
         if address is None:
             return  # not heard from yet: _resend_due tries again
-        if command.kind == "attitude":
+        if command.kind in MODE_KINDS:
+            msg = self._mode_message(link, command)
+        elif command.kind == "attitude":
             xi, beta, chi = (math.radians(v) for v in command.value)
             q = conventions.quaternion_from_euler(*conventions.euler_from_model(xi, beta, chi))
             msg = link.mav.set_attitude_target_encode(int(self.t_s * 1000) & 0xFFFFFFFF,
@@ -341,6 +398,19 @@ class ScriptedStation:
             self.counters.resends += 1
         command.sends += 1
         command.sent_wall = time.monotonic()
+
+    def _mode_message(self, link, command: Pending):
+        if command.kind in ("altitude", "lateral"):
+            altitude = command.kind == "altitude"
+            return link.mav.set_position_target_local_ned_encode(
+                int(self.t_s * 1000) & 0xFFFFFFFF, SYSTEM_ID, FC_COMPONENT_ID,
+                mavlink.MAV_FRAME_LOCAL_NED, Z_ONLY if altitude else Y_ONLY, 0.0,
+                0.0 if altitude else command.value, -command.value if altitude else 0.0, 0.0,
+                0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return link.mav.command_long_encode(SYSTEM_ID, FC_COMPONENT_ID,
+                                            mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                            mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                            command.value, 0, 0, 0, 0, 0)
 
     def _resend_due(self) -> None:
         now = time.monotonic()
