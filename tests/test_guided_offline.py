@@ -43,6 +43,7 @@ def test_the_step_response_is_the_documented_one(altitude_step):
     assert metrics["settling_time_s"] < 350.0
 
 
+@pytest.mark.slow
 def test_altitude_hold_through_a_wind_step_meets_its_checks():
     scenario, run = _flown("altitude_wind_step")
     assert not _failed_checks(scenario, run)
@@ -52,6 +53,7 @@ def test_altitude_hold_through_a_wind_step_meets_its_checks():
     assert abs(error[after]).max() < 15.0
 
 
+@pytest.mark.slow
 def test_station_keeping_through_a_wind_turn_meets_its_checks():
     scenario, run = _flown("station_keeping")
     assert not _failed_checks(scenario, run)
@@ -60,5 +62,6 @@ def test_station_keeping_through_a_wind_turn_meets_its_checks():
     assert abs(y).max() < 25.0
 
 
+@pytest.mark.slow
 def test_maximum_altitude_follows_the_top_through_a_wind_ramp():
     assert not _failed_checks(*_flown("max_altitude_ramp"))
