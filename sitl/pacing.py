@@ -22,7 +22,6 @@ class Pacer:
     overruns: int = 0
     max_lag_s: float = 0.0
     max_gap_s: float = 0.0  # largest |simulated - wall x speed| seen at a step, s of sim time
-    last_gap_s: float = 0.0  # the same at the latest step: drift shows here, a stall does not
     _wall0: float | None = field(default=None, repr=False)
     _sim0: float = 0.0
 
@@ -55,5 +54,4 @@ class Pacer:
         self.max_lag_s = max(self.max_lag_s, lag)
         gap = abs((sim_t - self._sim0) - (now - self._wall0) * self.speed)
         self.max_gap_s = max(self.max_gap_s, gap)
-        self.last_gap_s = gap
         return lag

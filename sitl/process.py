@@ -96,7 +96,6 @@ class SitlStats:
     overruns: int = 0
     max_lag_s: float = 0.0
     max_gap_s: float = 0.0
-    final_gap_s: float = 0.0  # |simulated - wall x speed| at the last paced step
     bad_frames: int = 0
     foreign_frames: int = 0  # HIL frames from another address while in lockstep, ignored
     rejected_param_sets: int = 0
@@ -262,7 +261,6 @@ class Sitl:
         s.overruns = sum(p.overruns for p in pacers)
         s.max_lag_s = max(p.max_lag_s for p in pacers)
         s.max_gap_s = max(p.max_gap_s for p in pacers)
-        s.final_gap_s = max((p.last_gap_s for p in pacers if p.started), default=0.0)
         s.bad_frames = self.hil.counters.bad_frames + self.truth_link.counters.bad_frames
         s.rejected_param_sets = self.stream.rejected_param_sets
         s.final_state = self.x.tolist()

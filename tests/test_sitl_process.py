@@ -119,11 +119,12 @@ def test_sim_parameters_change_the_wind(tmp_path, baseline):
 
 @pytest.mark.slow
 def test_real_time_pacing_tracks_the_wall_clock(tmp_path):
-    """No drift: at the end simulated time is within a few ms of the wall clock (the 10 ms
-    figure over 60 s is `autogyro bench --realtime`'s, on a quiet machine). A busy machine may
-    stall a step now and then (max_gap_s); absolute deadlines catch up, so the end is on time."""
+    """No drift: steps are due at absolute times, so a step a busy machine delays (max_gap_s) is
+    followed by early ones and the schedule is met again. Relative sleeps would drift ~0.1 ms a
+    step, making every step after the first 40 an overrun (late by more than a step); here only
+    the stalls are (the 10 ms figure over 60 s is `autogyro bench --realtime`'s, quiet)."""
     stats = run_pair(tmp_path, "rt", ("--speed", "1", "--duration", "3"))
-    assert stats["final_gap_s"] < 0.025  # relative sleeps would drift ~0.1 ms a step: 75 ms
+    assert stats["overruns"] < 0.2 * stats["steps"]
     assert stats["max_gap_s"] < 1.0  # a stall, caught up, never a runaway
     assert 2.95 < stats["lockstep_wall_s"] < 3.5
 
