@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from gcs_tools.errors import UsageError
@@ -12,6 +13,8 @@ from sitl import __version__
 from sitl.model.model import DivergenceError
 from sitl.model.params import ParameterError
 from sitl.model.trim import TrimError
+
+EXIT_READER_GONE = 141  # 128 + SIGPIPE: what a shell reports of a writer whose pipe was closed
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -94,6 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("autogyro: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `autogyro params | head`: the reader left, nothing is wrong
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # for the exit's flush
+        return EXIT_READER_GONE
 
 
 if __name__ == "__main__":

@@ -1,6 +1,8 @@
 """The `autogyro` command as a user types it: real subprocesses, real files."""
 
 import re
+import subprocess
+import sys
 
 from tests.sitl_harness import ROOT, autogyro
 
@@ -53,3 +55,12 @@ def test_readme_test_command_is_what_ci_runs():
     assert len(commands) >= 2
     ci = (ROOT / ".ci" / "run").read_text()
     assert commands[1] in ci
+
+
+def test_a_reader_that_leaves_early_costs_no_traceback():
+    """`autogyro params | head -1`: the pipe closes under the writer."""
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "params"], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()  # before the command has imported, let alone printed
+    _, stderr = proc.communicate(timeout=120)
+    assert (proc.returncode, stderr) == (141, "")
