@@ -25,6 +25,7 @@ from pathlib import Path
 
 from flight_controller.autopilot import Autopilot
 from flight_controller.modes import GAIN_PARAMETERS
+from mavlink_io.conventions import wind_from_direction_deg
 from mavlink_io.endpoint import MavlinkEndpoint, free_udp_ports, mavlink
 from mavlink_io.identity import GCS_COMPONENT_ID, GCS_SYSTEM_ID, LOOPBACK
 from sitl.model.params import params_to_dict
@@ -105,11 +106,25 @@ def _metadata(scenario: Scenario, options: ChainOptions,
             "versions": _versions()}
 
 
-def _write_gains(scenario: Scenario, path: Path) -> None:
+def _gains(scenario: Scenario) -> dict[str, float]:
+    """The scenario's gains by MAVLink parameter name."""
     autopilot = Autopilot(scenario.gains)
-    path.write_text(json.dumps({name: autopilot.gain(field_name)
-                                for name, (_, field_name) in GAIN_PARAMETERS.items()},
-                               indent=1) + "\n")
+    return {name: autopilot.gain(field_name) for name, (_, field_name) in GAIN_PARAMETERS.items()}
+
+
+def _write_gains(scenario: Scenario, path: Path) -> None:
+    path.write_text(json.dumps(_gains(scenario), indent=1) + "\n")
+
+
+def starting_parameters(scenario: Scenario) -> dict[str, float]:
+    """The parameters the run starts its processes with, by MAVLink name: the gains and the
+    SITL's SIM_*. The station knows them from the start, so the flight controller's first
+    PARAM_VALUE of one (it announces the SIM_* once the SITL has told them) is no news, and
+    only a value another station set is reported as such."""
+    env = scenario.params.environment
+    return {**_gains(scenario), "SIM_WIND_SPD": env.wind_speed_m_per_s,
+            "SIM_WIND_DIR": wind_from_direction_deg(env.wind_direction_deg),
+            "SIM_WIND_SHEAR": env.wind_shear_exponent}
 
 
 def write_sitl_inputs(scenario: Scenario, out: Path) -> tuple[Path, Path]:
@@ -207,6 +222,7 @@ class Chain:
                                        [0.0, scenario.beta_ref_deg, env.wind_direction_deg],
                                        env.wind_speed_m_per_s, env.wind_direction_deg,
                                        scenario.record_interval_s, tlog=self.tlog)
+        self.station.parameters.update(starting_parameters(scenario))
 
     def _closing(self, thing):
         self._closables.append(thing)
