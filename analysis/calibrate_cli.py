@@ -21,6 +21,7 @@ from sitl.model.params import VehicleParams
 from sitl.model.trim import total_weight
 
 from . import calibration as cal
+from .equilibria_cli import SweepInputError, parse_values
 from .paper import ADMISSIBLE_BETA_RANGE_DEG, MU_GOAL, MU_TARGETS
 
 _ADMISSIBLE = "{:g}-{:g} deg".format(*ADMISSIBLE_BETA_RANGE_DEG)  # "4.5-9 deg"
@@ -33,6 +34,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="worker processes (default: 2)")
     parser.add_argument("--grid-from", metavar="CSV",
                         help="reuse the coarse grid of an earlier run's candidates.csv")
+    default = ",".join(f"{c:g}" for c in cal.FRONTIER_CHORDS_M)
+    parser.add_argument("--chords", type=_chords, default=cal.FRONTIER_CHORDS_M,
+                        metavar="VALUES",
+                        help=f"the frontier's chords, m: START:STOP:STEP or a comma list "
+                             f"(default {default}); one chord with --grid-from re-checks its "
+                             f"pitch and the verification in about a minute")
+
+
+def _chords(text: str) -> tuple:
+    low, high = cal.chord_bounds_m(VehicleParams())
+    try:
+        return parse_values("--chords", text, (low, high, "m (solidity 0.02-0.10)"))
+    except SweepInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def _log(text: str) -> None:
@@ -120,7 +135,7 @@ def main(args: argparse.Namespace) -> int:
             _log("calibrate: coarse grid")
             staged["grid"] = cal.evaluate(base, cal.grid_points(base), pool)
         _log(f"calibrate: frontier ({time.perf_counter() - start:.0f} s)")
-        staged["frontier"] = cal.frontier(base, pool, log=_log)
+        staged["frontier"] = cal.frontier(base, pool, args.chords, log=_log)
         best = cal.choose(staged["frontier"], total_weight(base))
         if best is None:
             _log("calibrate: no admissible candidate on the frontier")

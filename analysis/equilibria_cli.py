@@ -31,11 +31,13 @@ class SweepInputError(ValueError):
     """A bad --beta/--wind/--tether value; the message names the option and the allowed form."""
 
 
-def parse_values(option: str, text: str) -> tuple:
-    """'a:b:step' (inclusive of b), 'a,b,c' or 'a' as a sorted tuple of floats."""
-    low, high, unit = LIMITS[option]
-    form = (f"{option} {text!r}: expected START:STOP:STEP (e.g. 3:10:0.5) or a comma list "
-            f"(e.g. 8,10,12) of numbers in [{low:g}, {high:g}] {unit}")
+def parse_values(option: str, text: str, limits: tuple | None = None) -> tuple:
+    """'a:b:step' (inclusive of b), 'a,b,c' or 'a' as a sorted tuple of floats, each within
+    limits (low, high, unit), by default the option's in LIMITS."""
+    low, high, unit = limits or LIMITS[option]
+    examples = (" (e.g. 3:10:0.5)", " (e.g. 8,10,12)") if limits is None else ("", "")
+    form = (f"{option} {text!r}: expected START:STOP:STEP{examples[0]} or a comma list"
+            f"{examples[1]} of numbers in [{low:g}, {high:g}] {unit}")
     try:
         if ":" in text:
             parts = [float(p) for p in text.split(":")]

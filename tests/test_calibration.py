@@ -85,3 +85,17 @@ def test_choice_balances_goal_and_lift_headroom_else_takes_the_best_fit():
                _candidate(0.15, 3.0, targets + 0.012, margin=400.0)]
     assert cal.choose(outside, weight).chord_m == 0.14
     assert cal.choose([failed], weight) is None
+
+
+def test_the_frontier_chords_are_an_option_within_the_solidity_bounds(capsys):
+    from gcs_tools.cli import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["calibrate"]).chords == cal.FRONTIER_CHORDS_M
+    assert parser.parse_args(["calibrate", "--chords", "0.14,0.13"]).chords == (0.13, 0.14)
+    assert parser.parse_args(["calibrate", "--chords", "0.12:0.13:0.005"]).chords == \
+        (0.12, 0.125, 0.13)
+    with pytest.raises(SystemExit) as refused:
+        parser.parse_args(["calibrate", "--chords", "0.3"])  # solidity 0.125 > 0.10
+    assert refused.value.code == 2
+    assert "--chords '0.3'" in capsys.readouterr().err
