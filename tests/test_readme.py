@@ -4,6 +4,7 @@ reader)."""
 
 from __future__ import annotations
 
+import fnmatch
 import re
 import shlex
 from pathlib import Path
@@ -47,3 +48,19 @@ def test_every_autogyro_line_in_the_readme_parses(line):
         return  # argparse would exit; these always parse
     args = build_parser().parse_args(words)
     assert callable(args.run)
+
+
+LAYOUT_FOLDERS = ("mavlink_io", "sitl", "sitl/model", "flight_controller", "analysis",
+                  "gcs_tools")
+
+
+def test_the_layout_names_every_module():
+    """The Layout block lists each module of the packages (by name, or by a pattern such as
+    `equilibria_*.py`), so that a new one is not left out of it."""
+    layout = re.search(r"^```text\n(mavlink_io/.*?)^```", README, flags=re.S | re.M).group(1)
+    named = re.findall(r"[\w*]+\.py", layout)
+    modules = [p for folder in LAYOUT_FOLDERS for p in sorted((ROOT / folder).glob("*.py"))
+               if not p.name.startswith("__")]
+    unnamed = [str(p.relative_to(ROOT)) for p in modules
+               if not any(fnmatch.fnmatch(p.name, name) for name in named)]
+    assert unnamed == [], f"README's Layout does not name {unnamed}"
