@@ -1,6 +1,6 @@
 """A flight controller of your own for autogyro-sitl, in plain pymavlink (none of our code).
 
-    autogyro run scenarios/smoke.toml --fc-command "python examples/pymavlink_fc.py"
+    autogyro run tests/scenarios/own_fc.toml --fc-command "python examples/pymavlink_fc.py"
 
 The whole contract of the SITL's HIL link (PX4's simulator API, in lockstep):
   1. send something (a HEARTBEAT) to the SITL's HIL port, so it knows where to answer;
