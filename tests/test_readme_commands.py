@@ -567,6 +567,11 @@ COMMANDS: dict[str, Way] = {
         chain_run("runs/smoke", "smoke"), runs="autogyro run cut/smoke.toml --out runs/smoke",
         why=f"{CUT}: tests/test_chain_run.py flies the whole 120 s"),
     "autogyro run scenarios/smoke.toml --offline": Way(offline_run("runs/smoke")),
+    "autogyro run scenarios/altitude_step.toml --offline": Way(offline_run("runs/altitude_step")),
+    "autogyro run scenarios/station_keeping.toml --offline": Way(
+        offline_run("runs/station_keeping")),
+    "autogyro run scenarios/max_altitude_ramp.toml --offline": Way(
+        offline_run("runs/max_altitude_ramp")),
     "autogyro run scenarios/wind_step.toml": Way(
         chain_run("runs/wind_step", "wind_step"), runs="autogyro run cut/wind_step.toml",
         why=f"600 s through the chain; {CUT}"),
@@ -660,7 +665,7 @@ COMMANDS: dict[str, Way] = {
 MAVPROXY_LINES = {  # a line typed at MAVProxy's prompt -> what it must then say (None: nothing)
     "param show KP_BETA": r"KP_BETA +100\.0",
     "param set KP_BETA 90": None,  # the run reports it (interrupted_by_ctrl_c_...)
-    "mode": r"Available modes: +ATTITUDE\b",
+    "mode": r"Available modes: (?=.*\bATTITUDE\b)(?=.*\bALTITUDE\b)",
     "pitch 5": r"autogyro: pitch reference 5\.00 deg active",
 }
 
