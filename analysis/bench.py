@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -22,6 +23,7 @@ from sitl.model.params import VehicleParams, load_params
 from sitl.model.simulation import reference_solution, simulate
 from sitl.model.states import representative_state
 
+DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "wind_step.toml"
 DEFAULT_DT_S = 0.01  # chosen by the step-size study (docs/step_size.md)
 
 
@@ -151,6 +153,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--realtime", type=float, metavar="S", nargs="?", const=60.0,
                         help="also run the SITL in real time for S s and report the largest gap "
                              "between simulated and wall time (60)")
+    parser.add_argument("--chain", metavar="SCENARIO", nargs="?", const=str(DEFAULT_SCENARIO),
+                        help="instead, fly SCENARIO through the real chain (SITL, flight "
+                             "controller, logging station) and print each process's per-step "
+                             "breakdown; the last line reads 'chain real-time factor: N' "
+                             "(default scenario: scenarios/wind_step.toml, 600 s)")
+    parser.add_argument("--speed", default="max", metavar="max|N",
+                        help="with --chain: max = lockstep as fast as it goes (default), N = N x "
+                             "real time (for the CPU a real-time run takes)")
     parser.add_argument("--step-study", action="store_true",
                         help="also print the step-size study (error vs step against solve_ivp)")
 

@@ -191,7 +191,9 @@ def main(argv=None) -> int:
              "rejected_sensor_frames": fc.rejected_sensor_frames,
              "dropped_statustexts": fc.face.dropped_statustexts,
              "sensor_losses": fc.sensor_losses, "estimator_restarts": fc.estimator_restarts,
-             "sensor_faults_detected": fc.health.faults_seen}
+             "sensor_faults_detected": fc.health.faults_seen,
+             "hil_sensor_frames": fc.clock.steps,
+             "us_per_step": fc.clock.us_per_step()}
     if args.stats:  # first: the console may be gone (a killed parent's pipe)
         Path(args.stats).write_text(json.dumps(stats) + "\n")
     try:

@@ -9,9 +9,12 @@ are the measurements:
 
 State (MAVLink frames): roll, pitch, yaw (rad, NED -> FRD z-y-x Euler angles), velocity NED
 (m/s), position NED from the home (m), gyro bias and accelerometer bias FRD: 15 states.
-- Predict, every IMU sample: attitude by the bias-corrected gyro; v_dot = R^T (f - b_a) +
-  (0, 0, g); p_dot = v. Process noise from the sensors' densities (angle and velocity random
-  walks) and the two bias random walks.
+- Predict, at 100 Hz (PX4 EKF2's scheme): the IMU samples in between (250 Hz) are accumulated
+  into a delta angle and a delta velocity (`accumulate_imu`), and `propagate` predicts once
+  over their interval with their means: attitude by the bias-corrected gyro; v_dot =
+  R^T (f - b_a) + (0, 0, g); p_dot = v. Process noise from the sensors' densities (angle and
+  velocity random walks) and the two bias random walks. The covariance needs no more: the
+  slowest error mode is seconds, and the flight controller reads the estimate at 100 Hz.
 - Updates: GPS position and velocity (10 Hz), barometric altitude (50 Hz), magnetometer (100 Hz:
   the earth field rotated into FRD). A tilt error makes gravity leak into the horizontal
   velocity, which the GPS velocity sees: that is what makes roll and pitch observable.
@@ -88,28 +91,41 @@ def _euler_rate_jacobian(roll, pitch, omega) -> np.ndarray:
     return np.column_stack([d_roll, d_pitch])
 
 
-def _rotated_jacobian(angles, f, h=1e-7) -> np.ndarray:
-    """d(R(angles)^T f)/d(angles), (3, 3), by central differences (three cheap rotations)."""
-    jac = np.empty((3, 3))
-    for j in range(3):
-        d = np.zeros(3)
-        d[j] = h
-        jac[:, j] = (rotation_frd_from_ned(*(angles + d)).T @ f
-                     - rotation_frd_from_ned(*(angles - d)).T @ f) / (2 * h)
-    return jac
+def rotation_derivatives(roll, pitch, yaw) -> tuple[np.ndarray, ...]:
+    """dR/droll, dR/dpitch, dR/dyaw of R = rotation_frd_from_ned = Rx(roll) Ry(pitch)
+    Rz(yaw)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, sr], [0.0, -sr, cr]])
+    ry = np.array([[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]])
+    rz = np.array([[cy, sy, 0.0], [-sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    d_rx = np.array([[0.0, 0.0, 0.0], [0.0, -sr, cr], [0.0, -cr, -sr]])
+    d_ry = np.array([[-sp, 0.0, -cp], [0.0, 0.0, 0.0], [cp, 0.0, -sp]])
+    d_rz = np.array([[-sy, cy, 0.0], [-cy, -sy, 0.0], [0.0, 0.0, 0.0]])
+    ryz = ry @ rz
+    return d_rx @ ryz, rx @ d_ry @ rz, rx @ ry @ d_rz
+
+
+def _rotated_jacobian(angles, f) -> np.ndarray:
+    """d(R(angles)^T f)/d(angles), (3, 3)."""
+    return np.column_stack([d.T @ f for d in rotation_derivatives(*angles)])
+
+
+def _rotation_jacobian(angles, v) -> np.ndarray:
+    """d(R(angles) v)/d(angles), (3, 3)."""
+    return np.column_stack([d @ v for d in rotation_derivatives(*angles)])
 
 
 def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
-def _numeric_jacobian(fun, x, columns, h=1e-6) -> np.ndarray:
-    base = fun(x)
-    jac = np.zeros((base.size, x.size))
-    for j in columns:
-        dx = np.zeros(x.size)
-        dx[j] = h
-        jac[:, j] = (fun(x + dx) - fun(x - dx)) / (2 * h)
+def _selection(rows: int, columns) -> np.ndarray:
+    """H of a measurement that reads states `columns` directly."""
+    jac = np.zeros((rows, N_STATES))
+    for i, j in enumerate(columns):
+        jac[i, j] = 1.0
     return jac
 
 
@@ -119,6 +135,9 @@ class NavigationEkf:
         self.kf = ExtendedKalmanFilter(dim_x=N_STATES, dim_z=3)
         self.initialised = False
         self.rates_frd = np.zeros(3)  # body rates: the last gyro sample minus the bias estimate
+        self._delta_angle = [0.0, 0.0, 0.0]  # IMU sums since the last propagate (rad, m/s)
+        self._delta_velocity = [0.0, 0.0, 0.0]
+        self._delta_t = 0.0
         self.last_innovation: dict[str, np.ndarray] = {}
         self.last_innovation_cov: dict[str, np.ndarray] = {}
 
@@ -141,6 +160,38 @@ class NavigationEkf:
         self.initialised = True
 
     # --- the filter ---------------------------------------------------------------------------
+    def accumulate_imu(self, gyro_frd, accel_frd, dt: float) -> None:
+        """One IMU sample covering the dt before it, summed for the next propagate()."""
+        gx, gy, gz = gyro_frd
+        ax, ay, az = accel_frd
+        da, dv = self._delta_angle, self._delta_velocity
+        da[0] += gx * dt
+        da[1] += gy * dt
+        da[2] += gz * dt
+        dv[0] += ax * dt
+        dv[1] += ay * dt
+        dv[2] += az * dt
+        self._delta_t += dt
+        bias = self.kf.x[BIAS]
+        self.rates_frd = np.array([gx - bias[0], gy - bias[1], gz - bias[2]])
+
+    @property
+    def pending_s(self) -> float:
+        """Seconds of IMU data accumulated and not yet propagated."""
+        return self._delta_t
+
+    def propagate(self) -> None:
+        """Predicts over the accumulated IMU interval with its mean rate and specific force."""
+        t = self._delta_t
+        if t <= 0.0:
+            return
+        gyro = [a / t for a in self._delta_angle]
+        accel = [v / t for v in self._delta_velocity]
+        self._delta_angle, self._delta_velocity, self._delta_t = [0.0] * 3, [0.0] * 3, 0.0
+        rates = self.rates_frd  # the latest sample's, not the interval's mean
+        self.predict(gyro, accel, t)
+        self.rates_frd = rates
+
     def predict(self, gyro_frd, accel_frd, dt: float) -> None:
         """Strapdown propagation by one IMU sample, with its analytic Jacobian."""
         x = self.kf.x
@@ -171,37 +222,64 @@ class NavigationEkf:
     def _process_noise(self, dt: float) -> np.ndarray:
         p = self.params
         accel_density_sq = p.accel_noise_density_m_s2_rthz ** 2 + p.accel_vibration_m_s2_rthz ** 2
-        return np.diag([p.gyro_noise_density_rad_s_rthz ** 2 * dt] * 3
-                       + [accel_density_sq * dt] * 3
-                       + [accel_density_sq * dt ** 3 / 3.0] * 3
-                       + [p.gyro_bias_random_walk_rad_s_rts ** 2 * dt] * 3
-                       + [p.accel_bias_random_walk_m_s2_rts ** 2 * dt] * 3)
+        per_s = np.array([p.gyro_noise_density_rad_s_rthz ** 2] * 3 + [accel_density_sq] * 3
+                         + [0.0] * 3 + [p.gyro_bias_random_walk_rad_s_rts ** 2] * 3
+                         + [p.accel_bias_random_walk_m_s2_rts ** 2] * 3)
+        per_s3 = np.array([0.0] * 6 + [accel_density_sq / 3.0] * 3 + [0.0] * 6)
+        return np.diag(per_s * dt + per_s3 * dt ** 3)
+
+    # Each measurement is a part (name, z, h(x), H, sigmas); update() fuses any set of them
+    # in one filterpy update (independent noises: the same as one after the other, at a
+    # fraction of the cost; the flight controller fuses a tick's news together).
+    def gps_parts(self, position_ned, velocity_ned) -> list[tuple]:
+        p = self.params
+        return [("gps_position", np.asarray(position_ned, dtype=float), lambda x: x[POSITION],
+                 _selection(3, range(6, 9)),
+                 [p.gps_horizontal_sigma_m, p.gps_horizontal_sigma_m, p.gps_vertical_sigma_m]),
+                ("gps_velocity", np.asarray(velocity_ned, dtype=float), lambda x: x[VELOCITY],
+                 _selection(3, range(3, 6)), [p.gps_velocity_sigma_m_s] * 3)]
+
+    def baro_parts(self, height_above_home_m: float) -> list[tuple]:
+        return [("baro", np.array([-height_above_home_m]), lambda x: x[8:9],
+                 _selection(1, [8]), [self.params.baro_sigma_m])]
+
+    def mag_parts(self, mag_frd) -> list[tuple]:
+        field = np.asarray(self.params.earth_field_ned_gauss)
+        jac = np.zeros((3, N_STATES))
+        jac[:, ATTITUDE] = _rotation_jacobian(self.kf.x[ATTITUDE], field)
+        return [("mag", np.asarray(mag_frd, dtype=float),
+                 lambda x: rotation_frd_from_ned(*x[ATTITUDE]) @ field, jac,
+                 [self.params.mag_sigma_gauss] * 3)]
 
     def update_gps(self, position_ned, velocity_ned) -> None:
-        p = self.params
-        self._update("gps_position", np.asarray(position_ned, dtype=float),
-                     lambda x: x[POSITION].copy(), range(6, 9),
-                     [p.gps_horizontal_sigma_m, p.gps_horizontal_sigma_m, p.gps_vertical_sigma_m])
-        self._update("gps_velocity", np.asarray(velocity_ned, dtype=float),
-                     lambda x: x[VELOCITY].copy(), range(3, 6), [p.gps_velocity_sigma_m_s] * 3)
+        self.update(self.gps_parts(position_ned, velocity_ned))
 
     def update_baro(self, height_above_home_m: float) -> None:
-        self._update("baro", np.array([-height_above_home_m]), lambda x: x[8:9].copy(), [8],
-                     [self.params.baro_sigma_m])
+        self.update(self.baro_parts(height_above_home_m))
 
     def update_mag(self, mag_frd) -> None:
-        field = np.asarray(self.params.earth_field_ned_gauss)
-        self._update("mag", np.asarray(mag_frd, dtype=float),
-                     lambda x: rotation_frd_from_ned(*x[ATTITUDE]) @ field, range(3),
-                     [self.params.mag_sigma_gauss] * 3)
+        self.update(self.mag_parts(mag_frd))
 
-    def _update(self, name, z, expected, columns, sigmas) -> None:
-        x = self.kf.x.copy()
-        jac = _numeric_jacobian(expected, x, columns)
+    def update(self, parts: list[tuple]) -> None:
+        """One filterpy EKF update with the parts' measurements stacked."""
+        if not parts:
+            return
+        z = np.concatenate([part[1] for part in parts])
+        jac = np.vstack([part[3] for part in parts])
+        sigmas = np.concatenate([part[4] for part in parts])
+
+        def expected(x):
+            return np.concatenate([part[2](x) for part in parts])
+
         self.kf.update(z, lambda _x: jac, expected, R=np.diag(np.square(sigmas)))
         self.kf.x[2] = _wrap(self.kf.x[2])
-        self.last_innovation[name] = np.asarray(self.kf.y, dtype=float).copy()
-        self.last_innovation_cov[name] = np.asarray(self.kf.S, dtype=float).copy()
+        y, cov = np.asarray(self.kf.y, dtype=float), np.asarray(self.kf.S, dtype=float)
+        start = 0
+        for name, z_part, *_ in parts:
+            end = start + len(z_part)
+            self.last_innovation[name] = y[start:end].copy()
+            self.last_innovation_cov[name] = cov[start:end, start:end].copy()
+            start = end
 
     # --- what the controller and the logs read ----------------------------------------------
     @property

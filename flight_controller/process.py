@@ -51,6 +51,7 @@ from mavlink_io.identity import (
     TRIM_BRAKE_NAMES,
 )
 from mavlink_io.sensors import BY_NAME, HIL_SENSOR_SPECS
+from mavlink_io.step_clock import StepClock
 
 from .attitude import AttitudeGains
 from .autopilot import Autopilot
@@ -61,6 +62,7 @@ from .sensor_health import SensorHealth
 from .sim_relay import SimRelay
 
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
+MAX_PROPAGATE_S = 0.02  # the filter predicts at least this often, whatever the sensor rates
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
 
 
@@ -99,6 +101,7 @@ class FlightController:
                                    component_id=FC_COMPONENT_ID)
         self.autopilot = Autopilot({"attitude": gains}, options.control_rate_hz,
                                    (0.0, math.radians(options.beta_ref_deg), 0.0))
+        self.clock = self.hil.clock = StepClock()  # per HIL_SENSOR, by stage
         self.relay = SimRelay(self.hil)
         self.face = GroundStationFace(self, options, self.relay)
         self.trim_brakes_nm: list[float | None] = [None] * 4  # as the SITL tells them
@@ -113,12 +116,13 @@ class FlightController:
         self.estimator_restarts = 0
         self.rejected_sensor_frames = 0  # HIL_SENSOR with a non-finite reading
         self._stop = False
+        self._sensor_interval_s = 0.0  # wall seconds between the last two HIL_SENSORs
         self.reset()
 
     def reset(self) -> None:
         self.ekf = NavigationEkf(self.estimator_params)
         self.health = SensorHealth()
-        self._last_predict_usec: int | None = None
+        self._last_imu_usec: int | None = None
         self.autopilot.reset(self._initial_brakes())
         self.controlling = False
         self.time_usec: int | None = None
@@ -185,19 +189,28 @@ class FlightController:
                     mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
                     mavlink.MAV_STATE_ACTIVE))
                 next_beat = now + 1.0
-            for msg, address, _ in self.hil.receive(0.05, spin_s=SPIN_S):
+            for msg, address, _ in self.hil.receive(0.05, spin_s=self._spin_s()):
                 if address != self.hil.remote:
                     self.foreign_hil_frames += 1  # only the SITL speaks on the HIL link
                     continue
                 if msg.get_type() == "HIL_SENSOR":
-                    last_sensor_wall = time.monotonic()
+                    now = time.monotonic()
+                    if last_sensor_wall is not None:
+                        self._sensor_interval_s = now - last_sensor_wall
+                    last_sensor_wall = now
                 self._on_hil(msg)
             if last_sensor_wall is not None:
                 self.relay.service()  # the SITL is there: learn its SIM_* parameters
             self.face.service(self.sim_time_s)
             self._watch_sensors(last_sensor_wall)
+            self.clock.lap("stations")
             if self._done(last_sensor_wall):
                 break
+
+    def _spin_s(self) -> float:
+        """Spin for the next sensors only when they come faster than SPIN_S apart (a lockstep
+        run as fast as it goes); paced at real time the wait is slept, leaving the core free."""
+        return SPIN_S if self._sensor_interval_s < SPIN_S else 0.0
 
     def _on_hil(self, msg) -> None:
         kind = msg.get_type()
@@ -263,9 +276,13 @@ class FlightController:
         elif self.time_usec is not None and (t - self.time_usec) * 1e-6 > SENSOR_GAP_S:
             self._restart_estimator((t - self.time_usec) * 1e-6)
         self.time_usec = t
+        clock = self.clock
+        clock.lap("other messages")
         if _finite_sensor(msg):
             self._observe(msg, t * 1e-6)
+            clock.lap("sensor health")
             self._estimate(msg, t)
+            clock.lap("estimator")
         else:  # a broken reading never reaches the filter; the step is still answered
             self.rejected_sensor_frames += 1
         if self.controlling and not self.health.healthy("imu"):
@@ -278,9 +295,12 @@ class FlightController:
             period = int(round(1e6 / self.autopilot.rate_hz))
             while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
                 self.next_control_usec += period
+        clock.lap("control")
         brakes = self.u if self.armed else np.zeros(4)
         self.reply = encode_controls(self.hil.mav, t, brakes, armed=self.armed)
         self.hil.send(self.reply)
+        clock.lap("reply")
+        clock.step()
 
     def _restart_estimator(self, gap_s: float, why: str = "") -> None:
         """After a gap the filter's state is stale: start it again, hold the torques meanwhile."""
@@ -321,20 +341,27 @@ class FlightController:
         if not self.ekf.initialised:
             if gps_ok and health.healthy("imu") and health.healthy("magnetometer"):
                 self.ekf.initialise(accel, mag, self._gps_position(gps), self._gps_velocity(gps))
-                self._last_predict_usec = t_usec
+                self._last_imu_usec = t_usec
             return
         if not (msg.fields_updated & BY_NAME["imu"].fresh_bits and health.healthy("imu")):
             return  # no propagation on a stale or stuck IMU (control is held meanwhile)
-        dt = (t_usec - self._last_predict_usec) * 1e-6
-        self._last_predict_usec = t_usec
-        self.ekf.predict((msg.xgyro, msg.ygyro, msg.zgyro), accel, dt)
-        if msg.fields_updated & BY_NAME["magnetometer"].fresh_bits and \
-                health.healthy("magnetometer"):
-            self.ekf.update_mag(mag)
-        if msg.fields_updated & BY_NAME["barometer"].fresh_bits and health.healthy("barometer"):
-            self.ekf.update_baro(msg.pressure_alt - self.options.home[2])
+        dt = (t_usec - self._last_imu_usec) * 1e-6
+        self._last_imu_usec = t_usec
+        self.ekf.accumulate_imu((msg.xgyro, msg.ygyro, msg.zgyro), accel, dt)
+        mag_ok = bool(msg.fields_updated & BY_NAME["magnetometer"].fresh_bits) and \
+            health.healthy("magnetometer")
+        baro_ok = bool(msg.fields_updated & BY_NAME["barometer"].fresh_bits) and \
+            health.healthy("barometer")
+        if not (mag_ok or baro_ok or gps_ok or self.ekf.pending_s >= MAX_PROPAGATE_S):
+            return  # the filter runs when it has news (100 Hz); the controller propagates too
+        ekf = self.ekf
+        ekf.propagate()
+        parts = ekf.mag_parts(mag) if mag_ok else []
+        if baro_ok:
+            parts += ekf.baro_parts(msg.pressure_alt - self.options.home[2])
         if gps_ok:
-            self.ekf.update_gps(self._gps_position(gps), self._gps_velocity(gps))
+            parts += ekf.gps_parts(self._gps_position(gps), self._gps_velocity(gps))
+        ekf.update(parts)  # the tick's news fused at once
 
     def _gps_position(self, gps) -> np.ndarray:
         return conventions.ned_from_geodetic(gps.lat * 1e-7, gps.lon * 1e-7, gps.alt * 1e-3,
@@ -353,6 +380,7 @@ class FlightController:
         self._last_control_wall = now
         self._last_control_usec = self.time_usec
         ekf = self.ekf
+        ekf.propagate()  # usually nothing left: the magnetometer samples with the controller
         tension = math.nan if self.tether_tension_n is None else self.tether_tension_n
         self.autopilot.update(Estimate(np.array(conventions.model_from_euler(*ekf.euler)),
                                        conventions.from_ned(ekf.position_ned),

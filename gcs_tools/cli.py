@@ -29,11 +29,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     from analysis import bench
     bench_parser = sub.add_parser(
-        "bench", help="time the model: us per derivative, us per step, real-time factor",
+        "bench", help="time the model (or, with --chain, the whole chain): where the time goes",
         description="Times the compiled model on one core and prints its figures; the last line "
-                    "reads 'model real-time factor: N at dt = X ms'.")
+                    "reads 'model real-time factor: N at dt = X ms'. With --chain it flies a "
+                    "scenario through the real SITL, flight controller and logging station "
+                    "instead, prints each process's microseconds per 4 ms step by stage and "
+                    "its CPU, and the last line reads 'chain real-time factor: N'.")
     bench.add_arguments(bench_parser)
-    bench_parser.set_defaults(run=bench.main)
+    from gcs_tools import chain_bench
+    bench_parser.set_defaults(run=chain_bench.main)
 
     from gcs_tools import run_cli
     run_parser = sub.add_parser(

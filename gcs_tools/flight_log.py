@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import orjson
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
@@ -31,8 +32,14 @@ FLUSH_SIM_NS = 1_000_000_000
 
 
 def json_bytes(record: dict) -> bytes:
-    """Compact JSON with every non-finite float as null (JavaScript readers reject NaN)."""
-    return json.dumps(json_safe(record), separators=(",", ":")).encode()
+    """Compact JSON with every non-finite float as null (JavaScript readers reject NaN).
+
+    orjson writes non-finite floats as null itself, at a tenth of the standard library's cost
+    (the station encodes every decoded frame); what it cannot take (bytes) goes the slow way."""
+    try:
+        return orjson.dumps(record)
+    except TypeError:
+        return json.dumps(json_safe(record), separators=(",", ":")).encode()
 
 
 def float32_record(record: dict) -> dict:

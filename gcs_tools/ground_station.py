@@ -55,6 +55,7 @@ from mavlink_io.identity import (
     SYSTEM_ID,
     TETHER_TENSION_NAME,
 )
+from mavlink_io.step_clock import StepClock
 
 from .actions import ACTIONS, AltitudeTarget, LateralTarget, ModeChange, Parameter, Reference
 from .flight_log import FlightLog, float32_record, json_bytes
@@ -123,21 +124,29 @@ class ScriptedStation:
         self.record_interval_s = record_interval_s
         self._next_record = 0.0
         self._next_scene = 0.0
+        self.clock = gcs.clock = truth.clock = StepClock()  # per poll, by stage
 
     # --- receiving ------------------------------------------------------------------------
     def poll(self, timeout_s: float) -> None:
         """Handles everything that arrived within timeout_s (on either link)."""
+        clock = self.clock
         select.select([self.gcs.sock, self.truth_link.sock], [], [], timeout_s)
         for msg, address, _ in self.truth_link.receive(0.0):
             self.sitl_address = address
             self._log_frame("truth", "rx", msg)
+            clock.lap("log")
             self._on_truth(msg)
+            clock.lap("handle")
         for msg, address, _ in self.gcs.receive(0.0):
             if msg.get_srcSystem() == SYSTEM_ID and msg.get_srcComponent() == FC_COMPONENT_ID:
                 self.fc_address = address
             self._log_frame("gcs", "rx", msg)
+            clock.lap("log")
             self._on_fc(msg)
+            clock.lap("handle")
         self._resend_due()
+        clock.lap("handle")
+        clock.step()
 
     @property
     def t_ns(self) -> int:

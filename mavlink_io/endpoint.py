@@ -96,6 +96,7 @@ class MavlinkEndpoint:
         self.remote = remote
         self.peer: tuple[str, int] | None = None
         self.counters = LinkCounters()
+        self.clock = None  # a StepClock: receive() laps "wait" and "receive and parse" on it
 
     @property
     def port(self) -> int:
@@ -137,6 +138,8 @@ class MavlinkEndpoint:
             if timeout_s <= 0.0:
                 return []
         ready, _, _ = select.select([self.sock], [], [], max(0.0, timeout_s))
+        if self.clock is not None:
+            self.clock.lap("wait")
         if not ready:
             return []
         messages = []
@@ -148,6 +151,8 @@ class MavlinkEndpoint:
             except OSError:  # e.g. ICMP unreachable reported on a later recv
                 continue
             messages.extend((msg, address, data) for msg in self._parse(data))
+        if self.clock is not None:
+            self.clock.lap("receive and parse")
         return messages
 
     def _spin_until_readable(self, seconds: float) -> bool:

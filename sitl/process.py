@@ -1,16 +1,24 @@
 """The SITL process: integrates the model, samples the sensors, speaks the HIL link.
 
 One loop, one thread. For each physics step k (dt = 4 ms, the 250 Hz IMU rate):
-    sample sensors from the truth at t_k -> send HIL_SENSOR(t_k) (+ HIL_GPS, HIL_STATE_QUATERNION
-    when due) -> publish truth -> obtain the controls for step k -> pace -> integrate to t_k+1.
+    sample sensors from the truth at t_k -> obtain the controls for step k: the answer to the
+    sensors of step k-1 -> send HIL_SENSOR(t_k) (+ HIL_GPS, HIL_STATE_QUATERNION when due)
+    -> publish truth -> pace -> integrate to t_k+1 with those controls.
+Controls act one physics step after their sensors (a transport delay of 4 ms, like a motor
+command's latency on a real vehicle): the flight controller computes its answer to t_k while
+the SITL integrates step k, so the two processes work at the same time instead of in turn,
+and the trajectory is still fixed by the seed alone (docs/interfaces.md, Lockstep).
 Controls, by mode:
-- lockstep (once the flight controller has answered): wait for HIL_ACTUATOR_CONTROLS echoing
-  t_k, resending the sensors every `resend_s`; a lost packet costs a delay, never a deadlock.
-  If no answer comes within `lockstep_timeout_s` the brakes are released, it is reported, and
-  the SITL runs free in real time until the flight controller answers again.
+- lockstep (once the flight controller has answered): before step k, wait for the
+  HIL_ACTUATOR_CONTROLS echoing t_k-1, resending those sensors every `resend_s` (the flight
+  controller has seen nothing newer, so a resend is never out of order); a lost packet costs a
+  delay, never a deadlock. If no answer comes within `lockstep_timeout_s` the brakes are
+  released, it is reported, and the SITL runs free in real time until the flight controller
+  answers again.
 - before the first answer: by default simulated time is held at t = 0 (sensors re-sent) until
   the flight controller answers, so a run does not depend on when the flight controller
-  started; with `free_run` it integrates in real time with the brakes released (PX4 style).
+  started (step 0 flies the trim brakes, the first answer acts from step 1); with `free_run` it
+  integrates in real time with the brakes released (PX4 style).
 One flight controller at a time: while in lockstep, HIL frames from any other address are
 ignored and counted (foreign_frames); after a lockstep loss whoever answers next becomes the
 flight controller (a restarted one resumes control).
@@ -50,6 +58,7 @@ from mavlink_io.identity import (
     TRUTH_QUATERNION_HZ,
 )
 from mavlink_io.parameters import PARAMETER_MESSAGES, ParameterServer
+from mavlink_io.step_clock import StepClock
 
 from . import vehicle_faults
 from .model.model import DivergenceError, Model, StepResult
@@ -100,6 +109,7 @@ class SitlStats:
     foreign_frames: int = 0  # HIL frames from another address while in lockstep, ignored
     rejected_param_sets: int = 0
     diverged: str | None = None
+    us_per_step: dict = field(default_factory=dict)  # the loop's stages (mavlink_io.step_clock)
     final_state: list = field(default_factory=list)
 
     @property
@@ -149,6 +159,7 @@ class Sitl:
         self.lockstep = False
         self.fc_address = None
         self.stats = SitlStats()
+        self.clock = self.hil.clock = StepClock()
         self._stop = False
         self._reported_clamp = False
         self._next_hil_heartbeat = 0.0
@@ -156,6 +167,8 @@ class Sitl:
         self._next_instruments = 0.0
         self._frozen: dict = {}  # stuck sensors' readings at onset
         self._heard_controls = False
+        self._sent = None  # (time_usec, packets) of the last sensors sent
+        self._early = None  # the first answer, taken while the clock was held
         self._lockstep_started = None
         self._next_progress = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
@@ -183,11 +196,14 @@ class Sitl:
         dt = opts.dt_s
         lock_pacer, free_pacer = Pacer(opts.speed), Pacer(1.0)
         start = time.monotonic()
+        clock = self.clock
         while not self._stop:
+            clock.start()
             t = self.k * dt
             if opts.duration_s is not None and t >= opts.duration_s - 1e-9:
                 break
             time_usec = int(round(t * 1e6))
+            was_lockstep = self.lockstep
             faults = opts.faults
             frame, self.sensor_state = self.suite.step(
                 self.truth, self.k, self.rng, self.sensor_state,
@@ -196,28 +212,42 @@ class Sitl:
                 frame, self._frozen = vehicle_faults.sensor_frame(faults, t, frame, self._frozen)
                 for event in vehicle_faults.onsets(faults, t - dt, t):
                     self._statustext(f"SITL: {event}"[:50], mavlink.MAV_SEVERITY_WARNING)
+            clock.lap("sensors")
             packets = self._sensor_packets(time_usec, frame)
+            clock.lap("HIL pack")
+            if self._sent is not None:  # this step's controls: the answer to the last sensors
+                self._obtain_controls(*self._sent)  # (the flight controller worked meanwhile)
+                clock.lap("controls")
+                if self._stop:
+                    break
             self._send_to_fc(packets)
+            self._sent = (time_usec, packets)
+            clock.lap("HIL send")
             self.stream.publish(self.truth)
-            was_lockstep = self.lockstep
-            self._obtain_controls(time_usec, packets)
-            if self._stop:
-                break
+            clock.lap("truth stream")
+            if not self.lockstep and not (opts.free_run or self.stats.lockstep_losses):
+                self._hold_for_first_answer(time_usec, packets)
+                clock.lap("controls")
+                if self._stop:
+                    break
             pacer = lock_pacer if self.lockstep else free_pacer
             if self.lockstep != was_lockstep or not pacer.started:
                 pacer.restart(t)
             pacer.wait_until(t + dt, dt)
+            clock.lap("pacing")
             speed, direction = self.stream.wind
             self._follow_wind_shear()
             self.wind = self.wind_field.step(speed + vehicle_faults.gust_speed(faults, t),
                                              direction)
             applied = vehicle_faults.brakes(faults, t, self.u) if faults else self.u
+            clock.lap("wind and faults")
             try:
                 step = self.model.advance(self.x, t, dt, 1, applied, self.wind)
             except DivergenceError as err:
                 self.stats.diverged = str(err)
                 self._statustext(f"SITL: {err}"[:50], mavlink.MAV_SEVERITY_CRITICAL)
                 break
+            clock.lap("physics")
             self.x = step.x
             self.truth = truth_from_step(step, self.model.wind_at_height(step.x[2], self.wind),
                                          applied)
@@ -227,6 +257,8 @@ class Sitl:
                 if self._lockstep_started is None:
                     self._lockstep_started = time.monotonic()
             self._progress(start)
+            clock.lap("truth")
+            clock.step()
         self._finish(start, lock_pacer, free_pacer)
         return self.stats
 
@@ -264,6 +296,7 @@ class Sitl:
         s.bad_frames = self.hil.counters.bad_frames + self.truth_link.counters.bad_frames
         s.rejected_param_sets = self.stream.rejected_param_sets
         s.final_state = self.x.tolist()
+        s.us_per_step = self.clock.us_per_step()
 
     # --- the HIL link -------------------------------------------------------------------------
     def _sensor_packets(self, time_usec: int, frame) -> list[bytes]:
@@ -301,10 +334,14 @@ class Sitl:
         if self.fc_address is not None:
             self.hil.send_bytes(b"".join(packets), self.fc_address)
 
-    def _obtain_controls(self, time_usec: int, packets) -> None:
+    def _obtain_controls(self, sent_usec: int, packets) -> None:
+        """The brakes for the coming step: the answer to the sensors sent at sent_usec (the
+        previous step's), waited for in lockstep, taken if already there in free run."""
         opts = self.options
-        if self.lockstep:
-            controls = self._wait_for_controls(time_usec, packets, opts.lockstep_timeout_s)
+        if self._early is not None and self._early.time_usec == sent_usec:
+            controls, self._early = self._early, None  # came while the clock was held
+        elif self.lockstep:
+            controls = self._wait_for_controls(sent_usec, packets, opts.lockstep_timeout_s)
             if controls is None and not self._stop:
                 self.lockstep = False
                 self.u = np.zeros(4)
@@ -313,11 +350,18 @@ class Sitl:
                                  mavlink.MAV_SEVERITY_WARNING)
         elif opts.free_run or self.stats.lockstep_losses:  # after a loss: carry on, in real time
             self._heard_controls = False
-            self._poll(0.0, time_usec)
+            controls = self._poll(0.0, sent_usec)
             self.lockstep = self._heard_controls  # from the next step on
         else:
-            controls = self._wait_for_controls(time_usec, packets, None)
-            self.lockstep = controls is not None
+            return
+        if controls is not None:
+            self.u = controls.brakes_nm
+
+    def _hold_for_first_answer(self, time_usec: int, packets) -> None:
+        """Before the flight controller's first answer the clock is held here (sensors re-sent);
+        the answer is kept for the next step (controls act one step after their sensors)."""
+        self._early = self._wait_for_controls(time_usec, packets, None)
+        self.lockstep = self._early is not None
 
     def _wait_for_controls(self, time_usec: int, packets, timeout_s):
         """The answer to step time_usec, resending `packets`; None on timeout or stop."""
@@ -346,14 +390,17 @@ class Sitl:
     def _poll(self, timeout_s: float, time_usec: int):
         """Handles whatever arrives on both sockets within timeout_s; returns matching controls.
 
-        Polls without sleeping for up to SPIN_S first (see MavlinkEndpoint.receive)."""
+        At --speed max it polls without sleeping for up to SPIN_S first (see
+        MavlinkEndpoint.receive); paced, the step's time is there to sleep in (a core for
+        the person flying)."""
         socks = [self.hil.sock, self.truth_link.sock]
+        spin = SPIN_S if self.options.speed is None else 0.0
         ready = []
-        end = time.perf_counter() + min(SPIN_S, timeout_s)
+        end = time.perf_counter() + min(spin, timeout_s)
         while not ready and time.perf_counter() < end:
             ready = select.select(socks, [], [], 0.0)[0]
         if not ready:
-            ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - SPIN_S))
+            ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - spin))
         if self.truth_link.sock in ready:  # SIM_*: the wind field reads them
             for name in self.stream.handle(self.truth_link.receive()):
                 if self.fc_address is not None:  # the flight controller relays them
@@ -381,7 +428,6 @@ class Sitl:
                     self.stats.stale_controls += 1
                     continue
                 self._note_clamped(controls.clamped)
-                self.u = controls.brakes_nm
                 answer = controls
         return answer
 

@@ -17,19 +17,28 @@ from sitl.sensors.suite import SensorSuite
 from sitl.truth import truth_from_step
 
 DT = 0.004
+FILTER_HZ = 100  # the filter runs at the magnetometer's samples
 SETTLE_S = 20.0
 
 
-def _feed(ekf, frame, home):
+def _feed(ekf, frame, home) -> bool:
+    """As the flight controller feeds it: every IMU sample accumulated, the filter run (predict,
+    then the updates) when a measurement arrives (100 Hz, the magnetometer's rate). True if it
+    ran."""
     imu, gps = frame.imu, frame.gps
-    ekf.predict(imu.gyro_frd_rad_s, imu.accel_frd_m_s2, DT)
+    ekf.accumulate_imu(imu.gyro_frd_rad_s, imu.accel_frd_m_s2, DT)
+    has_gps = gps is not None and gps.has_fix
+    if frame.magnetometer is None and frame.barometer is None and not has_gps:
+        return False
+    ekf.propagate()
     if frame.magnetometer is not None:
         ekf.update_mag(frame.magnetometer.field_frd_gauss)
     if frame.barometer is not None:
         ekf.update_baro(frame.barometer.pressure_altitude_m - home[2])
-    if gps is not None and gps.has_fix:
+    if has_gps:
         ekf.update_gps(conventions.ned_from_geodetic(gps.lat_deg, gps.lon_deg, gps.alt_m, *home),
                        gps.vel_ned_m_s)
+    return True
 
 
 def fly(seconds: float, seed: int):
@@ -50,6 +59,7 @@ def fly(seconds: float, seed: int):
     errors, nees, attitude = [], [], []
     for k in range(int(seconds / DT)):
         frame, sensors = suite.step(truth, k, rng, sensors)
+        ran = False
         if not ekf.initialised:
             if frame.gps is not None and frame.magnetometer is not None:
                 gps = frame.gps
@@ -57,9 +67,9 @@ def fly(seconds: float, seed: int):
                                conventions.ned_from_geodetic(gps.lat_deg, gps.lon_deg, gps.alt_m,
                                                              *home), gps.vel_ned_m_s)
         else:
-            _feed(ekf, frame, home)
+            ran = _feed(ekf, frame, home)
         true_euler = np.array(conventions.euler_from_model(*truth.attitude_rad))
-        if k * DT > SETTLE_S:
+        if k * DT > SETTLE_S and ran:  # the estimate at the filter's own times (100 Hz)
             err = ekf.euler - true_euler
             err[2] = math.atan2(math.sin(err[2]), math.cos(err[2]))
             errors.append(err)
@@ -140,7 +150,46 @@ def test_nees_within_its_chi_square_bounds():
     samples = []
     for seed in NEES_SEEDS:
         nees = fly(NEES_TIMES_S[-1], seed=seed)[1]
-        samples += [nees[int(round((t - SETTLE_S) / DT)) - 2] for t in NEES_TIMES_S]
+        samples += [nees[int(round((t - SETTLE_S) * FILTER_HZ)) - 2] for t in NEES_TIMES_S]
     n = len(samples)
     low, high = chi2.ppf(0.005, 3 * n) / n, chi2.ppf(0.995, 3 * n) / n
     assert low < np.mean(samples) < high, (np.mean(samples), low, high)
+
+
+def test_analytic_rotation_jacobians_match_finite_differences():
+    from flight_controller import estimator as est
+
+    angles, v = np.array([0.3, -0.2, 1.1]), np.array([0.245, -0.03, 0.394])
+    h = 1e-6
+
+    def numeric(fun):
+        return np.column_stack([(fun(angles + e * h) - fun(angles - e * h)) / (2 * h)
+                                for e in np.eye(3)])
+
+    np.testing.assert_allclose(est._rotation_jacobian(angles, v),
+                               numeric(lambda a: est.rotation_frd_from_ned(*a) @ v), atol=1e-9)
+    np.testing.assert_allclose(est._rotated_jacobian(angles, v),
+                               numeric(lambda a: est.rotation_frd_from_ned(*a).T @ v), atol=1e-9)
+
+
+def test_accumulated_samples_propagate_as_their_mean():
+    """propagate() over n accumulated samples is one predict() with their mean rate and specific
+    force over the whole interval (and a single sample is exactly predict())."""
+    def fresh():
+        ekf = NavigationEkf()
+        ekf.initialise([0.8, 0.05, -9.7], [0.24, -0.03, 0.39], [1.0, 2.0, -3.0])
+        return ekf
+
+    samples = [([0.02, -0.01, 0.03], [0.7, 0.1, -9.6]), ([0.05, 0.0, 0.01], [0.6, 0.2, -9.9]),
+               ([0.01, 0.02, -0.02], [0.9, 0.0, -9.7])]
+    accumulated, direct = fresh(), fresh()
+    for gyro, accel in samples:
+        accumulated.accumulate_imu(gyro, accel, DT)
+    assert accumulated.pending_s == pytest.approx(3 * DT)
+    accumulated.propagate()
+    direct.predict(np.mean([g for g, _ in samples], axis=0),
+                   np.mean([a for _, a in samples], axis=0), 3 * DT)
+    np.testing.assert_allclose(accumulated.kf.x, direct.kf.x, atol=1e-12)
+    np.testing.assert_allclose(accumulated.kf.P, direct.kf.P, atol=1e-15)
+    assert accumulated.pending_s == 0.0
+    np.testing.assert_allclose(accumulated.rates_frd, samples[-1][0], atol=1e-12)

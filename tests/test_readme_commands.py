@@ -595,6 +595,11 @@ COMMANDS: dict[str, Way] = {
     "autogyro bench": Way(says(r"^model real-time factor: \d+ at dt = 10 ms$")),
     "autogyro bench --dt 5 --step-study": Way(says(
         r"^\| 5 \| [\d.e+-]+ \| [\d.e+-]+ \|", r"^model real-time factor: \d+ at dt = 5 ms$")),
+    "autogyro bench --chain": Way(
+        says(r"^  SITL, us per step: .*physics [\d.]+", r"^  flight controller, us per step: .*"
+             r"estimator [\d.]+", r"^  station, us per step: ", r"^chain real-time factor: "
+             r"[\d.]+$"),
+        runs="autogyro bench --chain cut/wind_step.toml", why=f"the 600-s scenario is {CUT}"),
     "autogyro params": Way(says(r"^rotor +chord_m +0\.13 +m .* calibrated$")),
     "autogyro params my_vehicle.toml": Way(says(r"^rotor +chord_m +0\.14 +m ",
                                                 r"^tether +length_m +1500 +m ")),
