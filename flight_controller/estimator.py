@@ -93,18 +93,18 @@ def _euler_rate_jacobian(roll, pitch, omega) -> np.ndarray:
 
 def rotation_derivatives(roll, pitch, yaw) -> tuple[np.ndarray, ...]:
     """dR/droll, dR/dpitch, dR/dyaw of R = rotation_frd_from_ned = Rx(roll) Ry(pitch)
-    Rz(yaw)."""
+    Rz(yaw), in closed form (each row of R differentiated)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, sr], [0.0, -sr, cr]])
-    ry = np.array([[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]])
-    rz = np.array([[cy, sy, 0.0], [-sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    d_rx = np.array([[0.0, 0.0, 0.0], [0.0, -sr, cr], [0.0, -cr, -sr]])
-    d_ry = np.array([[-sp, 0.0, -cp], [0.0, 0.0, 0.0], [cp, 0.0, -sp]])
-    d_rz = np.array([[-sy, cy, 0.0], [-cy, -sy, 0.0], [0.0, 0.0, 0.0]])
-    ryz = ry @ rz
-    return d_rx @ ryz, rx @ d_ry @ rz, rx @ ry @ d_rz
+    r0 = (cp * cy, cp * sy, -sp)
+    r1 = (sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp)
+    r2 = (cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp)
+    d_roll = np.array([(0.0, 0.0, 0.0), r2, (-r1[0], -r1[1], -r1[2])])
+    d_pitch = np.array([(-sp * cy, -sp * sy, -cp), (sr * r0[0], sr * r0[1], sr * r0[2]),
+                        (cr * r0[0], cr * r0[1], cr * r0[2])])
+    d_yaw = np.array([(-r0[1], r0[0], 0.0), (-r1[1], r1[0], 0.0), (-r2[1], r2[0], 0.0)])
+    return d_roll, d_pitch, d_yaw
 
 
 def _rotated_jacobian(angles, f) -> np.ndarray:
@@ -138,6 +138,13 @@ class NavigationEkf:
         self._delta_angle = [0.0, 0.0, 0.0]  # IMU sums since the last propagate (rad, m/s)
         self._delta_velocity = [0.0, 0.0, 0.0]
         self._delta_t = 0.0
+        p = params
+        accel_density_sq = p.accel_noise_density_m_s2_rthz ** 2 + p.accel_vibration_m_s2_rthz ** 2
+        self._noise_rates = (  # Q = diag(a dt + b dt^3): angle, velocity, position, biases
+            np.array([p.gyro_noise_density_rad_s_rthz ** 2] * 3 + [accel_density_sq] * 3
+                     + [0.0] * 3 + [p.gyro_bias_random_walk_rad_s_rts ** 2] * 3
+                     + [p.accel_bias_random_walk_m_s2_rts ** 2] * 3),
+            np.array([0.0] * 6 + [accel_density_sq / 3.0] * 3 + [0.0] * 6))
         self.last_innovation: dict[str, np.ndarray] = {}
         self.last_innovation_cov: dict[str, np.ndarray] = {}
 
@@ -220,12 +227,7 @@ class NavigationEkf:
         self.kf.P = jac @ self.kf.P @ jac.T + self._process_noise(dt)
 
     def _process_noise(self, dt: float) -> np.ndarray:
-        p = self.params
-        accel_density_sq = p.accel_noise_density_m_s2_rthz ** 2 + p.accel_vibration_m_s2_rthz ** 2
-        per_s = np.array([p.gyro_noise_density_rad_s_rthz ** 2] * 3 + [accel_density_sq] * 3
-                         + [0.0] * 3 + [p.gyro_bias_random_walk_rad_s_rts ** 2] * 3
-                         + [p.accel_bias_random_walk_m_s2_rts ** 2] * 3)
-        per_s3 = np.array([0.0] * 6 + [accel_density_sq / 3.0] * 3 + [0.0] * 6)
+        per_s, per_s3 = self._noise_rates
         return np.diag(per_s * dt + per_s3 * dt ** 3)
 
     # Each measurement is a part (name, z, h(x), H, sigmas); update() fuses any set of them

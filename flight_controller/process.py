@@ -62,6 +62,7 @@ from .sensor_health import SensorHealth
 from .sim_relay import SimRelay
 
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
+SERVICE_S = 0.001  # stations are served this often: telemetry rates are wall-clock anyway
 MAX_PROPAGATE_S = 0.02  # the filter predicts at least this often, whatever the sensor rates
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
 
@@ -180,7 +181,7 @@ class FlightController:
         self._stop = True
 
     def run(self) -> None:
-        next_beat = 0.0
+        next_beat = next_service = 0.0
         last_sensor_wall = None
         while not self._stop:
             now = time.monotonic()
@@ -199,10 +200,12 @@ class FlightController:
                         self._sensor_interval_s = now - last_sensor_wall
                     last_sensor_wall = now
                 self._on_hil(msg)
-            if last_sensor_wall is not None:
-                self.relay.service()  # the SITL is there: learn its SIM_* parameters
-            self.face.service(self.sim_time_s)
-            self._watch_sensors(last_sensor_wall)
+            if now >= next_service:  # the stations' side, at most every SERVICE_S (wall)
+                next_service = now + SERVICE_S
+                if last_sensor_wall is not None:
+                    self.relay.service()  # the SITL is there: learn its SIM_* parameters
+                self.face.service(self.sim_time_s)
+                self._watch_sensors(last_sensor_wall)
             self.clock.lap("stations")
             if self._done(last_sensor_wall):
                 break
