@@ -62,6 +62,7 @@ from .sensor_health import SensorHealth
 from .sim_relay import SimRelay
 
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
+SPIN_STREAK = 10  # quick samples in a row that mean the lockstep runs flat out
 SERVICE_S = 0.001  # stations are served this often: telemetry rates are wall-clock anyway
 MAX_PROPAGATE_S = 0.02  # the filter predicts at least this often, whatever the sensor rates
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
@@ -117,7 +118,7 @@ class FlightController:
         self.estimator_restarts = 0
         self.rejected_sensor_frames = 0  # HIL_SENSOR with a non-finite reading
         self._stop = False
-        self._sensor_interval_s = 0.0  # wall seconds between the last two HIL_SENSORs
+        self._quick_sensors = 0  # HIL_SENSORs in a row that came within SPIN_S of the last
         self.reset()
 
     def reset(self) -> None:
@@ -196,8 +197,8 @@ class FlightController:
                     continue
                 if msg.get_type() == "HIL_SENSOR":
                     now = time.monotonic()
-                    if last_sensor_wall is not None:
-                        self._sensor_interval_s = now - last_sensor_wall
+                    quick = last_sensor_wall is not None and now - last_sensor_wall < SPIN_S
+                    self._quick_sensors = self._quick_sensors + 1 if quick else 0
                     last_sensor_wall = now
                 self._on_hil(msg)
             if now >= next_service:  # the stations' side, at most every SERVICE_S (wall)
@@ -211,9 +212,10 @@ class FlightController:
                 break
 
     def _spin_s(self) -> float:
-        """Spin for the next sensors only when they come faster than SPIN_S apart (a lockstep
-        run as fast as it goes); paced at real time the wait is slept, leaving the core free."""
-        return SPIN_S if self._sensor_interval_s < SPIN_S else 0.0
+        """Spin for the next sensors only in a run as fast as the lockstep goes: once the last
+        SPIN_STREAK samples all came within SPIN_S of each other. A paced run (its slices of
+        a few steps, then a pause) never gets there and sleeps, leaving the core free."""
+        return SPIN_S if self._quick_sensors >= SPIN_STREAK else 0.0
 
     def _on_hil(self, msg) -> None:
         kind = msg.get_type()

@@ -3,9 +3,10 @@ logging station, as `autogyro run` flies it), and where each process spends a st
 
 Each process times its loop stage by stage (mavlink_io/step_clock.py) and reports the mean per
 simulated 4 ms step; the CPU each used comes from the kernel (/proc). "wait" is time spent
-blocked or spinning for the other side, so a process's stages sum to its wall time, not its
-CPU. The last line reads `chain real-time factor: N` (simulated seconds per wall second of
-flight, start-up excluded).
+blocked or spinning for the other side (and "pacing" asleep for the wall clock), so a
+process's stages sum to its wall time, not its CPU; "busy" leaves both out. The last line
+reads `chain real-time factor: N` (simulated seconds per wall second of flight, start-up
+excluded).
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def report_lines(bench: ChainBench) -> list[str]:
              f"{bench.flight_wall_s:.1f} s of flight, after {bench.startup_wall_s:.1f} s of "
              f"start-up (trim, compile or cache load)"]
     for process, stages in bench.stages_us.items():
-        busy = sum(us for stage, us in stages.items() if stage != "wait")
+        busy = sum(us for stage, us in stages.items() if stage not in ("wait", "pacing"))
         parts = ", ".join(f"{stage} {us:.1f}" for stage, us in stages.items())
         cpu = bench.cpu_s.get(process, 0.0)
         lines.append(f"  {process}, us per step: {parts}; busy {busy:.1f}; CPU "

@@ -2,7 +2,9 @@
 
 Targets are absolute, so a late step is followed by early ones until the schedule is met again
 (no accumulated drift); lateness beyond one step counts as an overrun, and the worst lag is
-kept. speed = None means "as fast as possible" (no waiting at all).
+kept. The wait is slept to the end: sleep() overshoots by some tens of microseconds, which the
+next target absorbs, and spinning the last part away (as an earlier version did) cost an
+eighth of a core at --speed 1. speed = None means "as fast as possible" (no waiting at all).
 """
 
 from __future__ import annotations
@@ -10,8 +12,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-
-SPIN_S = 0.0005  # the last half millisecond is waited by spinning: sleep() overshoots
 
 
 @dataclass
@@ -41,12 +41,11 @@ class Pacer:
         if self._wall0 is None:
             self.restart(sim_t)
         target = self._wall0 + (sim_t - self._sim0) / self.speed
-        while True:
+        while True:  # sleep, never spin: real time is for a person whose laptop needs the core
             remaining = target - self.clock()
             if remaining <= 0.0:
                 break
-            if remaining > SPIN_S:
-                self.sleep(remaining - SPIN_S)
+            self.sleep(remaining)
         now = self.clock()
         lag = max(0.0, now - target)
         if lag > step_s / self.speed:

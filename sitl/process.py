@@ -23,7 +23,10 @@ One flight controller at a time: while in lockstep, HIL frames from any other ad
 ignored and counted (foreign_frames); after a lockstep loss whoever answers next becomes the
 flight controller (a restarted one resumes control).
 Speed: 1 = real time, N = N x real time, None (max) = as fast as the lockstep goes. The same
-seed, parameters and initial state give the same trajectory at every speed.
+seed, parameters and initial state give the same trajectory at every speed. A paced run waits
+once per PACE_SLICE_S of simulated time (20 ms: five steps run back to back, then both
+processes sleep), so the simulation is never more than a slice ahead of the wall clock and the
+processes wake 50 times a second instead of 250: real time costs a fifth of a core, not one.
 """
 
 from __future__ import annotations
@@ -70,6 +73,8 @@ from .sensors.registry import SensorParams
 from .sensors.suite import SensorSuite, hil_sensor_values
 from .truth import truth_from_step
 from .truth_stream import TruthStream
+
+PACE_SLICE_S = 0.02  # paced runs wait once per this much simulated time, not at every step
 
 
 @dataclass(frozen=True)
@@ -195,6 +200,7 @@ class Sitl:
         opts = self.options
         dt = opts.dt_s
         lock_pacer, free_pacer = Pacer(opts.speed), Pacer(1.0)
+        slice_steps = max(1, round(PACE_SLICE_S / dt))
         start = time.monotonic()
         clock = self.clock
         while not self._stop:
@@ -233,7 +239,8 @@ class Sitl:
             pacer = lock_pacer if self.lockstep else free_pacer
             if self.lockstep != was_lockstep or not pacer.started:
                 pacer.restart(t)
-            pacer.wait_until(t + dt, dt)
+            if (self.k + 1) % slice_steps == 0:  # paced per slice: its steps run back to back
+                pacer.wait_until(t + dt, slice_steps * dt)
             clock.lap("pacing")
             speed, direction = self.stream.wind
             self._follow_wind_shear()
@@ -391,8 +398,8 @@ class Sitl:
         """Handles whatever arrives on both sockets within timeout_s; returns matching controls.
 
         At --speed max it polls without sleeping for up to SPIN_S first (see
-        MavlinkEndpoint.receive); paced, the step's time is there to sleep in (a core for
-        the person flying)."""
+        MavlinkEndpoint.receive); paced, it blocks (spinning was measured to cost more CPU
+        than it saves at --speed 1)."""
         socks = [self.hil.sock, self.truth_link.sock]
         spin = SPIN_S if self.options.speed is None else 0.0
         ready = []
