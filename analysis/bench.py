@@ -114,17 +114,32 @@ def step_size_table(rows) -> str:
     return "\n".join(lines)
 
 
-def run_link_benchmark(sim_seconds: float, speed: str) -> dict:
-    """SITL and the minimal flight controller as real processes on loopback; the SITL's stats."""
+PLAIN_RESPONDER = Path(__file__).resolve().parents[1] / "examples" / "pymavlink_fc.py"
+
+
+def _responder_command(responder: str, hil_port: int, gcs_port: int) -> list[str]:
+    """The flight controller answering the SITL: the project's minimal one (its own spinning
+    endpoint) or an outside one written with plain pymavlink (examples/pymavlink_fc.py)."""
+    import sys
+
+    if responder == "minimal":
+        return [sys.executable, "-m", "sitl.minimal_fc", "--sitl-port", str(hil_port)]
+    return [sys.executable, str(PLAIN_RESPONDER), "--hil-port", str(hil_port), "--gcs-port",
+            str(gcs_port)]
+
+
+def run_link_benchmark(sim_seconds: float, speed: str, responder: str = "minimal") -> dict:
+    """SITL and a flight controller (see _responder_command) as real processes on loopback;
+    the SITL's stats."""
     import json
     import subprocess
     import sys
     import tempfile
 
-    hil, truth = free_udp_ports(2)
+    hil, truth, gcs = free_udp_ports(3)
     with tempfile.TemporaryDirectory() as tmp:
         stats = f"{tmp}/stats.json"
-        fc = subprocess.Popen([sys.executable, "-m", "sitl.minimal_fc", "--sitl-port", str(hil)],
+        fc = subprocess.Popen(_responder_command(responder, hil, gcs),
                               stderr=subprocess.DEVNULL)
         try:
             sitl = subprocess.run([sys.executable, "-m", "sitl", "--hil-port", str(hil),
@@ -132,7 +147,11 @@ def run_link_benchmark(sim_seconds: float, speed: str) -> dict:
                                    str(sim_seconds), "--stats", stats],
                                   capture_output=True, text=True)
         finally:
-            fc.wait(timeout=30)
+            if responder == "minimal":
+                fc.wait(timeout=30)  # it exits once the sensors stop
+            else:
+                fc.terminate()
+                fc.wait(timeout=30)
         if sitl.returncode != 0:
             raise SystemExit(f"autogyro bench: the SITL failed: {sitl.stderr.strip()}")
         with open(stats) as f:
@@ -148,8 +167,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="timed repeats; the best is reported (default: %(default)d)")
     parser.add_argument("--params", metavar="FILE", help="TOML parameter file (default: built-in)")
     parser.add_argument("--lockstep", type=float, metavar="S", nargs="?", const=20.0,
-                        help="also time the SITL in lockstep with a minimal flight controller "
-                             "answering every HIL_SENSOR at 250 Hz, for S simulated s (20)")
+                        help="also time the SITL in lockstep for S simulated s (20), answered at "
+                             "250 Hz by the project's minimal flight controller and then by an "
+                             "outside one in plain pymavlink (examples/pymavlink_fc.py)")
     parser.add_argument("--realtime", type=float, metavar="S", nargs="?", const=60.0,
                         help="also run the SITL in real time for S s and report the largest gap "
                              "between simulated and wall time (60)")
@@ -179,9 +199,13 @@ def main(args: argparse.Namespace) -> int:
         print(f"SITL real time: {rt['sim_time_s']:.1f} s, largest gap between simulated and "
               f"wall time {rt['max_gap_s'] * 1000:.2f} ms, {rt['overruns']} overruns")
     if args.lockstep:
-        ls = run_link_benchmark(args.lockstep, "max")
-        print(f"SITL lockstep: {ls['lockstep_real_time_factor']:.1f}x real time "
-              f"({ls['lockstep_steps']} HIL_SENSOR/HIL_ACTUATOR_CONTROLS exchanges at 250 Hz)")
+        for responder, who in (("minimal", "the project's minimal flight controller"),
+                               ("plain", "a plain-pymavlink flight controller "
+                                         "(examples/pymavlink_fc.py)")):
+            ls = run_link_benchmark(args.lockstep, "max", responder)
+            print(f"SITL lockstep with {who}: {ls['lockstep_real_time_factor']:.1f}x real time "
+                  f"({ls['lockstep_steps']} HIL_SENSOR/HIL_ACTUATOR_CONTROLS exchanges at "
+                  f"250 Hz)")
     result = run_benchmark(args.dt / 1000.0, args.seconds, args.repeats, params=params)
     print(f"state derivative: {result.us_per_derivative:.1f} us per evaluation "
           f"({result.inflow_passes:.1f} blade-element passes over the 4 rotors)")

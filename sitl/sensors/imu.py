@@ -49,8 +49,8 @@ class ImuReading:
 
 def specific_force_frd(truth, gravity_m_s2: float = MODEL_GRAVITY_M_S2) -> np.ndarray:
     """Error-free accelerometer reading (m/s^2, FRD): to_frd(C_f (a - (0, 0, -g)))."""
-    g_vec = np.array([0.0, 0.0, -gravity_m_s2])
-    f_inertial = np.asarray(truth.acceleration_m_s2, dtype=float) - g_vec
+    a = truth.acceleration_m_s2
+    f_inertial = np.array((a[0], a[1], a[2] + gravity_m_s2), dtype=float)
     return to_frd(np.asarray(truth.c_f, dtype=float) @ f_inertial)
 
 
@@ -92,6 +92,6 @@ def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generat
              + params.accel_noise_density_m_s2_per_rt_hz / root_dt * z[0:3])
     gyro = (body_rate_frd(truth) + gyro_bias
             + params.gyro_noise_density_rad_s_per_rt_hz / root_dt * z[3:6])
-    accel = np.clip(accel, -params.accel_range_m_s2, params.accel_range_m_s2)
-    gyro = np.clip(gyro, -params.gyro_range_rad_s, params.gyro_range_rad_s)
+    accel = np.minimum(np.maximum(accel, -params.accel_range_m_s2), params.accel_range_m_s2)
+    gyro = np.minimum(np.maximum(gyro, -params.gyro_range_rad_s), params.gyro_range_rad_s)
     return ImuReading(float(truth.t_s), accel, gyro), ImuState(accel_bias, gyro_bias)

@@ -72,11 +72,11 @@ def _gps(truth, p, state, rng, ctx):
 
 def _imu_values(r) -> dict:
     return dict(zip(("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro"),
-                    (*r.accel_frd_m_s2, *r.gyro_frd_rad_s)))
+                    r.accel_frd_m_s2.tolist() + r.gyro_frd_rad_s.tolist()))
 
 
 def _magnetometer_values(r) -> dict:
-    return dict(zip(("xmag", "ymag", "zmag"), r.field_frd_gauss))
+    return dict(zip(("xmag", "ymag", "zmag"), np.asarray(r.field_frd_gauss).tolist()))
 
 
 def _barometer_values(r) -> dict:
