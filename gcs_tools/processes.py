@@ -2,9 +2,12 @@
 
 Each process is `python -m sitl` / `python -m flight_controller` with every port given
 explicitly (chosen free by the runner), told to die with the runner (PR_SET_PDEATHSIG), so a
-killed runner leaves no orphan holding ports. A user's own flight controller (`--fc-command`)
-is started the same way from its command line, in a process group of its own (stopping it
-stops whatever it started), with its output in a file of the run directory.
+killed runner leaves no orphan holding ports, and in a process group of its own, so a
+terminal's Ctrl-C reaches the runner alone and the runner stops them in order (the SITL first:
+a flight controller that died of the same Ctrl-C first was a "crash" instead of an
+interrupt). A user's own flight controller (`--fc-command`) is started the same way from its
+command line, in a process group of its own (stopping it stops whatever it started), with its
+output in a file of the run directory.
 """
 
 from __future__ import annotations
@@ -88,7 +91,7 @@ def start(name: str, module_args: list[str], ready_prefix: str, timeout_s: float
     """Starts `python -m ...`, waits for its ready line, then keeps reading its stderr."""
     popen = subprocess.Popen([sys.executable, "-m", *module_args], stdin=subprocess.DEVNULL,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                             preexec_fn=_die_with_parent)
+                             preexec_fn=_die_with_parent, process_group=0)
     child = Child(name, popen)
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:

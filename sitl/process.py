@@ -26,7 +26,8 @@ Speed: 1 = real time, N = N x real time, None (max) = as fast as the lockstep go
 seed, parameters and initial state give the same trajectory at every speed. A paced run waits
 once per PACE_SLICE_S of simulated time (20 ms: five steps run back to back, then both
 processes sleep), so the simulation is never more than a slice ahead of the wall clock and the
-processes wake 50 times a second instead of 250: real time costs a fifth of a core, not one.
+processes wake 50 times a second instead of 250 (real time: about 40 % of a core for the
+three processes together, docs/performance.md).
 """
 
 from __future__ import annotations
