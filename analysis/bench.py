@@ -147,11 +147,9 @@ def run_link_benchmark(sim_seconds: float, speed: str, responder: str = "minimal
                                    str(sim_seconds), "--stats", stats],
                                   capture_output=True, text=True)
         finally:
-            if responder == "minimal":
-                fc.wait(timeout=30)  # it exits once the sensors stop
-            else:
+            if responder != "minimal":  # the minimal one exits once the sensors stop
                 fc.terminate()
-                fc.wait(timeout=30)
+            fc.wait(timeout=30)
         if sitl.returncode != 0:
             raise SystemExit(f"autogyro bench: the SITL failed: {sitl.stderr.strip()}")
         with open(stats) as f:

@@ -348,15 +348,13 @@ class FlightController:
                 self.ekf.initialise(accel, mag, self._gps_position(gps), self._gps_velocity(gps))
                 self._last_imu_usec = t_usec
             return
-        if not (msg.fields_updated & BY_NAME["imu"].fresh_bits and health.healthy("imu")):
+        if not self._fresh_and_healthy(msg, "imu"):
             return  # no propagation on a stale or stuck IMU (control is held meanwhile)
         dt = (t_usec - self._last_imu_usec) * 1e-6
         self._last_imu_usec = t_usec
         self.ekf.accumulate_imu((msg.xgyro, msg.ygyro, msg.zgyro), accel, dt)
-        mag_ok = bool(msg.fields_updated & BY_NAME["magnetometer"].fresh_bits) and \
-            health.healthy("magnetometer")
-        baro_ok = bool(msg.fields_updated & BY_NAME["barometer"].fresh_bits) and \
-            health.healthy("barometer")
+        mag_ok = self._fresh_and_healthy(msg, "magnetometer")
+        baro_ok = self._fresh_and_healthy(msg, "barometer")
         if not (mag_ok or baro_ok or gps_ok or self.ekf.pending_s >= MAX_PROPAGATE_S):
             return  # the filter runs when it has news (100 Hz); the controller propagates too
         ekf = self.ekf
@@ -367,6 +365,11 @@ class FlightController:
         if gps_ok:
             parts += ekf.gps_parts(self._gps_position(gps), self._gps_velocity(gps))
         ekf.update(parts)  # the tick's news fused at once
+
+    def _fresh_and_healthy(self, msg, sensor: str) -> bool:
+        """The HIL_SENSOR carries a fresh reading of `sensor`, and the sensor is healthy."""
+        return bool(msg.fields_updated & BY_NAME[sensor].fresh_bits) and \
+            self.health.healthy(sensor)
 
     def _gps_position(self, gps) -> np.ndarray:
         return conventions.ned_from_geodetic(gps.lat * 1e-7, gps.lon * 1e-7, gps.alt * 1e-3,

@@ -50,10 +50,6 @@ def _cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
-def _per_step(seconds: dict, steps: int) -> dict:
-    return {stage: round(s / max(steps, 1) * 1e6, 2) for stage, s in seconds.items()}
-
-
 def run_chain_bench(scenario_path: Path, speed: str = "max") -> ChainBench:
     scenario = load_scenario(scenario_path, SIGNALS)
     with tempfile.TemporaryDirectory() as tmp:
@@ -77,7 +73,7 @@ def run_chain_bench(scenario_path: Path, speed: str = "max") -> ChainBench:
         steps = int(result.sitl_stats.get("steps", 0))
         stages = {"SITL": result.sitl_stats.get("us_per_step", {}),
                   "flight controller": result.fc_stats.get("us_per_step", {}),
-                  "station": _per_step(chain.station.clock.seconds, steps)}
+                  "station": chain.station.clock.us_per_step(steps)}
     return ChainBench(result.sim_time_s, flight_wall, started - begin, steps, stages, cpu)
 
 

@@ -30,7 +30,8 @@ class StepClock:
         """One step of the loop is done (the divisor of the per-step figures)."""
         self.steps += 1
 
-    def us_per_step(self) -> dict[str, float]:
-        """Mean microseconds per step, by stage, in the order the stages first ran."""
-        n = max(self.steps, 1)
+    def us_per_step(self, steps: int | None = None) -> dict[str, float]:
+        """Mean microseconds per step, by stage, in the order the stages first ran; per
+        `steps` steps if given (another loop's count), else per this clock's own."""
+        n = max(self.steps if steps is None else steps, 1)
         return {stage: round(s / n * 1e6, 2) for stage, s in self.seconds.items()}

@@ -174,7 +174,7 @@ def test_analytic_rotation_jacobians_match_finite_differences():
 
 def test_accumulated_samples_propagate_as_their_mean():
     """propagate() over n accumulated samples is one predict() with their mean rate and specific
-    force over the whole interval (and a single sample is exactly predict())."""
+    force over the whole interval; the reported body rates stay the latest sample's."""
     def fresh():
         ekf = NavigationEkf()
         ekf.initialise([0.8, 0.05, -9.7], [0.24, -0.03, 0.39], [1.0, 2.0, -3.0])

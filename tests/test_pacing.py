@@ -11,7 +11,7 @@ from sitl.pacing import Pacer
 STEP_S = 0.004
 WORK_S = 0.0003  # the step's own computation
 OVERSHOOT_S = 0.0002  # what each sleep() oversleeps
-READ_S = 1e-6  # what a read of the clock costs (the pacer spins its last half millisecond)
+READ_S = 1e-6  # what a read of the clock costs
 
 
 class MachineClock:

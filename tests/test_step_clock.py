@@ -42,3 +42,12 @@ def test_report_ends_with_the_real_time_factor_and_leaves_waiting_out_of_busy():
     sitl = next(line for line in lines if line.startswith("  SITL"))
     assert "busy 100.0" in sitl and "90 % of a core" in sitl
     assert any("all processes: 42.0 CPU s, 140 % of a core" in line for line in lines)
+
+
+def test_figures_per_another_loops_steps():
+    """The station polls at its own pace; its figures are per the SITL's 4 ms steps."""
+    clock = StepClock()
+    clock.seconds["log"] = 0.003
+    clock.steps = 7
+    assert clock.us_per_step(steps=1000) == {"log": 3.0}
+    assert clock.us_per_step() == {"log": round(0.003 / 7 * 1e6, 2)}
