@@ -52,16 +52,19 @@ from . import position_targets as targets
 from .autopilot import HOLDS_ALTITUDE
 from .parameters import REFERENCE_LIMITS_DEG, ParameterTable
 from .sim_relay import SimRelay
+from .sitl_commands import SitlCommands
 
 IGNORE_ATTITUDE = mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # type_mask bit 7
 FTP_NAK, FTP_ERROR_UNKNOWN_COMMAND = 129, 7
 IGNORE_RATES = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                 | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
                 | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
-SENSORS_PRESENT = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-                   | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG
-                   | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-                   | mavlink.MAV_SYS_STATUS_SENSOR_GPS)
+SENSOR_BITS = {  # SYS_STATUS bits of each sensor the flight controller watches
+    "imu": mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL,
+    "magnetometer": mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG,
+    "barometer": mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE,
+    "gps": mavlink.MAV_SYS_STATUS_SENSOR_GPS}
+SENSORS_PRESENT = sum(SENSOR_BITS.values())
 MAX_STATIONS = 8
 STATUSTEXT_PER_S = 5  # more in one second are dropped and counted (a flood cannot echo)
 DEFAULT_RATES_HZ = {  # message id -> Hz; SET_MESSAGE_INTERVAL changes these
@@ -79,10 +82,13 @@ NO_FENCE_BREACHED = mavlink.MAV_SYS_STATUS_GEOFENCE  # health bit: MAVProxy read
 
 
 class GroundStationFace:
-    def __init__(self, fc, options, relay: SimRelay | None = None):
+    def __init__(self, fc, options, relay: SimRelay | None = None,
+                 sitl_commands: SitlCommands | None = None):
         self.fc = fc
         self.system_id = options.system_id
         self.relay = relay
+        self.sitl_commands = sitl_commands
+        self.failure_injection_enabled = options.failure_injection
         self.link = MavlinkEndpoint(bind_host=options.host, system_id=self.system_id,
                                     component_id=FC_COMPONENT_ID)
         if options.signing_key is not None:
@@ -124,6 +130,10 @@ class GroundStationFace:
                 self._next[msg_id] = now + 1.0 / rate
                 for msg in self._messages(msg_id):
                     self._send(msg)
+        status = self.sitl_commands.status_due() if self.sitl_commands else None
+        if status is not None:
+            for address in self.targets:
+                self.link.send_bytes(status, address)
         self._watch_stations(now)
 
     def _add_station(self, address) -> None:
@@ -181,7 +191,8 @@ class GroundStationFace:
                                               0.0, 0.0, 0.0, 0.0)
         if msg_id == mavlink.MAVLINK_MSG_ID_SYS_STATUS:
             sensors = SENSORS_PRESENT
-            return mav.sys_status_encode(sensors, sensors, sensors | NO_FENCE_BREACHED, 0, 0, -1,
+            healthy = sum(bits for name, bits in SENSOR_BITS.items() if fc.health.healthy(name))
+            return mav.sys_status_encode(sensors, sensors, healthy | NO_FENCE_BREACHED, 0, 0, -1,
                                          -1, 0, 0, 0, 0, 0, 0)
         if msg_id == mode_protocol.MSG_ID_CURRENT_MODE:
             return mode_protocol.current_mode(fc.autopilot.mode)
@@ -410,6 +421,9 @@ class GroundStationFace:
     def _command(self, msg, address) -> None:
         if not self._for_us(msg):
             return
+        if self.sitl_commands is not None and self.sitl_commands.addressed(msg, self.system_id):
+            self._relay_command(msg, address)
+            return
         result = mavlink.MAV_RESULT_UNSUPPORTED
         if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
             replies = self._requested(msg.param1, msg.param2)
@@ -438,6 +452,25 @@ class GroundStationFace:
         elif msg.command == mavlink.MAV_CMD_PREFLIGHT_STORAGE and round(msg.param1) == 1:
             result = self._save_parameters()
         self.link.send(self.link.mav.command_ack_encode(msg.command, result), address)
+
+    def _relay_command(self, msg, address) -> None:
+        """DO_WINCH and INJECT_FAILURE: the SITL carries them out (sitl_commands.py)."""
+        if msg.command == mavlink.MAV_CMD_INJECT_FAILURE and not self.failure_injection_enabled:
+            self.link.send(self.link.mav.command_ack_encode(msg.command,
+                                                            mavlink.MAV_RESULT_DENIED), address)
+            self.statustext("FC: failure injection off (SYS_FAILURE_EN 0)")
+            return
+        self.sitl_commands.forward(msg, address)
+
+    def sitl_answer(self, msg) -> None:
+        """The SITL's COMMAND_ACK to a relayed command, to the station that sent it."""
+        station, answer = self.sitl_commands.on_ack(msg)
+        if station is None:
+            return
+        if isinstance(answer, bytes):
+            self.link.send_bytes(answer, station)
+        else:
+            self.link.send(self.link.mav.command_ack_encode(msg.command, answer), station)
 
     def _save_parameters(self) -> int:
         if not self.param_file:

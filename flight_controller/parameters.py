@@ -31,6 +31,8 @@ OTHER_PARAMS = {
     "GCS_TIMEOUT_S": ((0.5, 3600.0), "ground station silent this long = lost, s"),
     **{f"REF_{axis.upper()}_{end}": ((-90.0, 90.0), f"{end.lower()} {axis}_r accepted, deg")
        for axis in REFERENCE_LIMITS_DEG for end in ("MIN", "MAX")},
+    "SYS_FAILURE_EN": ((0.0, 1.0), "1: MAV_CMD_INJECT_FAILURE is carried out, 0: denied "
+                                   "(PX4's name)"),
 }
 LIMITS = {**{name: (GAIN_FIELDS[f].metadata["min"], GAIN_FIELDS[f].metadata["max"])
              for name, (_, f) in GAIN_PARAMETERS.items()},
@@ -116,6 +118,8 @@ class ParameterTable:
             return float(fc.autopilot.rate_hz)
         if name == "GCS_TIMEOUT_S":
             return float(fc.face.gcs_timeout_s)
+        if name == "SYS_FAILURE_EN":
+            return 1.0 if fc.face.failure_injection_enabled else 0.0
         axis, end = name[4:].lower().split("_")
         return float(fc.face.reference_limits_deg[axis][0 if end == "min" else 1])
 
@@ -133,6 +137,11 @@ class ParameterTable:
             return fc.autopilot.set_rate(float(value))
         if name == "GCS_TIMEOUT_S":
             fc.face.gcs_timeout_s = float(value)
+            return True
+        if name == "SYS_FAILURE_EN":
+            if value not in (0.0, 1.0):
+                return False
+            fc.face.failure_injection_enabled = value == 1.0
             return True
         axis, end = name[4:].lower().split("_")
         low_now, high_now = fc.face.reference_limits_deg[axis]

@@ -60,6 +60,7 @@ from .gcs_face import GroundStationFace
 from .modes import Estimate
 from .sensor_health import SensorHealth
 from .sim_relay import SimRelay
+from .sitl_commands import SitlCommands
 
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
 SPIN_STREAK = 10  # quick samples in a row that mean the lockstep runs flat out
@@ -85,6 +86,7 @@ class FcOptions:
     signing_key: bytes | None = None  # MAVLink 2 signing on the ground-station link
     sensor_timeout_s: float = 0.5  # no HIL_SENSOR this long (wall) = sensors lost
     system_id: int = SYSTEM_ID  # 1 + instance unless given
+    failure_injection: bool = True  # SYS_FAILURE_EN: a simulator is for injecting failures
 
 
 CHECKED_FIELDS = tuple(f for spec in HIL_SENSOR_SPECS for f in spec.watched)
@@ -105,7 +107,8 @@ class FlightController:
                                    (0.0, math.radians(options.beta_ref_deg), 0.0))
         self.clock = self.hil.clock = StepClock()  # per HIL_SENSOR, by stage
         self.relay = SimRelay(self.hil)
-        self.face = GroundStationFace(self, options, self.relay)
+        self.sitl_commands = SitlCommands(self.hil)
+        self.face = GroundStationFace(self, options, self.relay, self.sitl_commands)
         self.trim_brakes_nm: list[float | None] = [None] * 4  # as the SITL tells them
         self.warnings: list[str] = []  # said once each, on stderr and by STATUSTEXT
         self.armed = options.armed
@@ -229,6 +232,10 @@ class FlightController:
             self.face.forward_statustext(msg)
         elif kind == "PARAM_VALUE" and msg.get_srcComponent() == SITL_COMPONENT_ID:
             self.face.relayed_value(*self.relay.on_value(msg))
+        elif kind == "WINCH_STATUS":
+            self.sitl_commands.on_status(msg)
+        elif kind == "COMMAND_ACK":
+            self.face.sitl_answer(msg)
 
     def _watch_sensors(self, last_sensor_wall) -> None:
         if last_sensor_wall is None or self.sensors_lost:

@@ -20,6 +20,14 @@ command the scripted station sends through the chain.
                                             "position"; a mode that holds a position without a
                                             target holds the present one): in the chain
                                             MAV_CMD_DO_SET_MODE
+    winch_reel_m, winch_speed_m_s           the winch reels by winch_reel_m (negative: in) at
+                                            winch_speed_m_s (its top speed if not given):
+                                            offline the winch's, in the chain MAV_CMD_DO_WINCH
+                                            (RELATIVE_LENGTH_CONTROL) to the flight controller,
+                                            which passes it to the winch
+    winch_rate_m_s                          the winch reels at this signed rate (RATE_CONTROL)
+    winch_action                            "lock" (the brake holds) or "relaxed" (freewheel)
+The winch keys of one action make one winch command (winch_command).
 A new action: one entry here (and, if it needs a kind of command the station does not send yet,
 that kind in ground_station.py).
 """
@@ -66,6 +74,11 @@ class ModeChange:
 
 
 @dataclass(frozen=True)
+class WinchCommand:
+    """Chain command: MAV_CMD_DO_WINCH, the winch keys of the action together."""
+
+
+@dataclass(frozen=True)
 class ActionKey:
     """low, high: the value's range (unused when `choices` names the values allowed)."""
 
@@ -73,7 +86,7 @@ class ActionKey:
     high: float
     unit: str
     offline: Callable[[object, object], None]  # (offline.FlightState, value): what it changes
-    chain: Reference | Parameter | AltitudeTarget | LateralTarget | ModeChange
+    chain: Reference | Parameter | AltitudeTarget | LateralTarget | ModeChange | WinchCommand
     choices: tuple[str, ...] = ()
 
 
@@ -112,6 +125,33 @@ def _mode(state, value: str) -> None:
     state.autopilot.set_mode(value)
 
 
+def _winch(state, value) -> None:
+    """Applied once per action, by winch_command (FlightState.apply)."""
+
+
+WINCH_KEYS = ("winch_reel_m", "winch_speed_m_s", "winch_rate_m_s", "winch_action")
+
+
+def winch_command(changes: dict) -> tuple[str, float, float] | None:
+    """(winch action, length m, rate m/s) of an action's winch keys, or None if it has none;
+    ValueError naming the keys if they do not make one command."""
+    given = [k for k in WINCH_KEYS if k in changes]
+    if not given:
+        return None
+    reel, speed = changes.get("winch_reel_m"), changes.get("winch_speed_m_s", math.nan)
+    rate, action = changes.get("winch_rate_m_s"), changes.get("winch_action")
+    if sum(v is not None for v in (reel, rate, action)) != 1:
+        raise ValueError(f"{', '.join(given)}: give exactly one of winch_reel_m, winch_rate_m_s "
+                         f"and winch_action")
+    if "winch_speed_m_s" in changes and reel is None:
+        raise ValueError("winch_speed_m_s is the speed of a winch_reel_m; give that too")
+    if reel is not None:
+        return "relative_length", float(reel), float(speed)
+    if rate is not None:
+        return "rate", 0.0, float(rate)
+    return action, 0.0, 0.0
+
+
 ACTIONS: dict[str, ActionKey] = {
     "beta_ref_deg": ActionKey(-20.0, 30.0, "deg", _reference(1), Reference(1)),
     "xi_ref_deg": ActionKey(-20.0, 20.0, "deg", _reference(0), Reference(0)),
@@ -123,6 +163,10 @@ ACTIONS: dict[str, ActionKey] = {
     "altitude_m": ActionKey(0.0, 1e5, "m", _altitude, AltitudeTarget()),
     "lateral_m": ActionKey(-1e4, 1e4, "m", _lateral, LateralTarget()),
     "mode": ActionKey(0.0, 0.0, "", _mode, ModeChange(), choices=tuple(MODES)),
+    "winch_reel_m": ActionKey(-1e5, 1e5, "m", _winch, WinchCommand()),
+    "winch_speed_m_s": ActionKey(0.01, 20.0, "m/s", _winch, WinchCommand()),
+    "winch_rate_m_s": ActionKey(-20.0, 20.0, "m/s", _winch, WinchCommand()),
+    "winch_action": ActionKey(0.0, 0.0, "", _winch, WinchCommand(), choices=("lock", "relaxed")),
     **{name: ActionKey(f.metadata["min"], f.metadata["max"], f.metadata["unit"], _gain(name),
                        Parameter("fc", f.metadata["param"]))
        for name, f in GAIN_FIELDS.items()},

@@ -1,8 +1,9 @@
 """The offline runner: model and controller in one process, the controller fed the true attitude.
 
 The same scenario drives the full MAVLink chain; offline it is the reference that the chain
-must reproduce. Of a scenario's vehicle faults, the brake faults and gusts act here too (the
-sensor faults need the sensors: chain runs only). The u_i recorded are the torques the rotors
+must reproduce. Of a scenario's vehicle faults, the brake, tether and winch faults and gusts act
+here too (the sensor faults need the sensors: chain runs only). The winch is advanced once per
+control period (the SITL: once per physics step). The u_i recorded are the torques the rotors
 feel (faults included), as in the chain's truth. The controller is the flight controller's own
 autopilot core. Everything is deterministic: no clocks, no random sources in the loop.
 """
@@ -18,7 +19,7 @@ import numpy as np
 from flight_controller.autopilot import Autopilot
 from flight_controller.modes import Estimate
 from sitl import vehicle_faults
-from sitl.model import layout
+from sitl.model import layout, winch
 from sitl.model.model import DivergenceError, Model
 from sitl.model.packing import (
     N_OUT_PER_ROTOR,
@@ -32,18 +33,21 @@ from sitl.model.packing import (
 from sitl.model.trim import Trim, trim
 from sitl.model.turbulence import WindField
 
-from .actions import ACTIONS
+from .actions import ACTIONS, WINCH_KEYS, winch_command
 from .interrupt import deferred_interrupt
 from .scenario import Scenario
 
 ROTORS = layout.ROTOR_NAMES
+WINCH_SIGNALS = ("winch_length_m", "winch_speed_m_s", "winch_tension_n", "winch_power_w",
+                 "winch_energy_j", "tether_attached")
 SIGNALS = (("t_s", "beta_deg", "beta_ref_deg", "beta_error_deg", "xi_deg", "chi_deg",
             "x_c_m", "y_c_m", "z_c_m")
            + tuple(f"u{i + 1}_nm" for i in range(4))
            + tuple(f"omega_{r}_rad_s" for r in ROTORS)
            + tuple(f"thrust_{r}_n" for r in ROTORS)
            + tuple(f"mu_{r}" for r in ROTORS)
-           + ("tension_n", "wind_speed_m_per_s", "z_target_m", "z_error_m"))
+           + ("tension_n", "wind_speed_m_per_s", "z_target_m", "z_error_m")
+           + WINCH_SIGNALS)
 
 
 @dataclass(frozen=True)
@@ -62,10 +66,17 @@ class FlightState:
     autopilot: Autopilot
     wind_speed: float
     wind_direction: float
+    winch: winch.WinchState
+    winch_params: object  # sitl.model.params.WinchParams
+    tether_attached: bool = True
 
     def apply(self, changes: dict) -> None:
         for key, value in changes.items():
-            ACTIONS[key].offline(self, value)
+            if key not in WINCH_KEYS:
+                ACTIONS[key].offline(self, value)
+        command = winch_command(changes)
+        if command is not None and self.tether_attached:
+            self.winch = winch.command(self.winch, self.winch_params, *command)
 
 
 def _row(t, x, u, out, env: FlightState) -> list:
@@ -77,6 +88,9 @@ def _row(t, x, u, out, env: FlightState) -> list:
         row += [out[OUT_ROTOR + i * N_OUT_PER_ROTOR + slot] for i in range(4)]
     z_target = env.autopilot.altitude_target_m  # NaN until an altitude target or mode
     row += [out[OUT_TETHER_TENSION], env.wind_speed, z_target, x[layout.Z_C] - z_target]
+    w = env.winch
+    row += [w.length_m, w.speed_m_s, w.tension_n, w.power_w, w.energy_j,
+            1.0 if env.tether_attached else 0.0]
     return row
 
 
@@ -98,13 +112,16 @@ def _fly(scenario: Scenario, progress, interrupted: Callable[[], bool]) -> RunRe
                            math.radians(params.environment.wind_direction_deg)),
                           brakes_nm=start.brakes_nm)
     env = FlightState(autopilot, params.environment.wind_speed_m_per_s,
-                      params.environment.wind_direction_deg)
+                      params.environment.wind_direction_deg,
+                      winch.initial(params.tether.length_m), params.winch)
+    weight = params.tether.linear_density_kg_per_m * params.environment.gravity_m_per_s2
     control_dt = 1.0 / scenario.rate_hz
     n_ticks = int(round(scenario.duration_s * scenario.rate_hz))
     record_every = max(1, int(round(scenario.record_interval_s * scenario.rate_hz)))
     progress_every = max(1, int(round(scenario.rate_hz)))
     x, u = start.x, start.brakes_nm
     out = model.evaluate(x, u, wind_vector(env.wind_speed, env.wind_direction))[1]
+    env.winch = winch.advance(env.winch, params.winch, out, weight, True, 0.0)  # its tension
     rows = [_row(0.0, x, u, out, env)]
     pending = list(scenario.actions)
     divergence = None
@@ -124,6 +141,9 @@ def _fly(scenario: Scenario, progress, interrupted: Callable[[], bool]) -> RunRe
             u = autopilot.update(Estimate(x[layout.ATTITUDE], x[layout.POSITION],
                                           x[layout.VELOCITY], float(out[OUT_TETHER_TENSION])),
                                  control_dt)
+            if env.tether_attached and vehicle_faults.tether_broken(scenario.faults, t):
+                env.tether_attached = False
+            model = model.with_tether(env.winch.length_m, env.tether_attached)
             try:
                 applied = vehicle_faults.brakes(scenario.faults, t, u)
                 step = model.advance(x, t, scenario.dt_s, scenario.steps_per_control, applied,
@@ -132,6 +152,8 @@ def _fly(scenario: Scenario, progress, interrupted: Callable[[], bool]) -> RunRe
                 divergence = err
                 break
             x, out = step.x, step.outputs
+            env.winch = winch.advance(env.winch, params.winch, out, weight, env.tether_attached,
+                                      control_dt, *vehicle_faults.winch_faults(scenario.faults, t))
             if (tick + 1) % record_every == 0:
                 rows.append(_row((tick + 1) * control_dt, x, applied, out, env))
             if progress and (tick + 1) % progress_every == 0:

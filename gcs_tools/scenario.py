@@ -22,14 +22,17 @@
     t_s = 2000                        #   of gcs_tools/actions.py: beta_ref_deg, xi_ref_deg,
     beta_ref_deg = 5.0                #   chi_ref_deg, wind_speed_m_per_s,
                                       #   wind_direction_deg, any [controller] gain,
-                                      #   altitude_m, mode (a name: "attitude", "altitude")
+                                      #   altitude_m, lateral_m, mode (a name: "attitude",
+                                      #   "altitude"), winch_reel_m (+ winch_speed_m_s),
+                                      #   winch_rate_m_s, winch_action ("lock", "relaxed")
 
     [[faults]]                        # optional vehicle faults (sitl/vehicle_faults.py)
     t_s = 300                         # onset; duration_s = 20 ends it (default: for ever)
     kind = "brake_stuck"              # brake_stuck (rotor, torque_nm), brake_dead (rotor),
     rotor = "A"                       #   sensor_stuck / sensor_dropout (sensor = "imu",
     torque_nm = -0.8                  #   "magnetometer", "barometer"), gps_outage,
-                                      #   gust (speed_m_s)
+                                      #   gust (speed_m_s), tether_break, tether_snag,
+                                      #   winch_runaway
 
     [[checks]]                        # stat of a signal over [from_s, to_s] within [min, max]
     name = "beta holds before the step"
@@ -59,7 +62,7 @@ from flight_controller.modes import GAIN_FIELDS
 from sitl.model.params import ParameterError, VehicleParams, params_from_dict
 from sitl.vehicle_faults import FaultError, parse_faults
 
-from .actions import ACTIONS
+from .actions import ACTIONS, winch_command
 
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-]{1,64}")
 STATS = ("mean", "mean_abs", "max", "min", "max_abs", "final", "std")
@@ -175,6 +178,10 @@ def _action(index: int, raw: Any, duration: float) -> Action:
                for k, v in raw.items() if k != "t_s"}
     if not changes:
         raise ScenarioError(f"{where} changes nothing; set one of {', '.join(ACTION_KEYS)}")
+    try:
+        winch_command(changes)
+    except ValueError as err:
+        raise ScenarioError(f"{where}: {err}") from None
     return Action(t, changes)
 
 

@@ -64,7 +64,9 @@ from mavlink_io.identity import (
 from mavlink_io.parameters import PARAMETER_MESSAGES, ParameterServer
 from mavlink_io.step_clock import StepClock
 
-from . import vehicle_faults
+from . import vehicle_faults, winch_link
+from .failure_injection import InjectedFailures, command_arguments
+from .model import winch
 from .model.model import DivergenceError, Model, StepResult
 from .model.packing import wind_vector
 from .model.params import VehicleParams
@@ -76,6 +78,7 @@ from .truth import truth_from_step
 from .truth_stream import TruthStream
 
 PACE_SLICE_S = 0.02  # paced runs wait once per this much simulated time, not at every step
+WINCH_STATUS_HZ = 5.0  # simulated time, on the HIL link (the flight controller relays it)
 
 
 @dataclass(frozen=True)
@@ -114,6 +117,11 @@ class SitlStats:
     bad_frames: int = 0
     foreign_frames: int = 0  # HIL frames from another address while in lockstep, ignored
     rejected_param_sets: int = 0
+    injected_failures: int = 0  # MAV_CMD_INJECT_FAILURE accepted
+    winch_commands: int = 0  # MAV_CMD_DO_WINCH accepted
+    winch_energy_j: float = 0.0  # mechanical energy the winch made (T v integrated)
+    winch_electrical_energy_j: float = 0.0
+    tether_broke_at_s: float | None = None
     diverged: str | None = None
     us_per_step: dict = field(default_factory=dict)  # the loop's stages (mavlink_io.step_clock)
     final_state: list = field(default_factory=list)
@@ -158,6 +166,13 @@ class Sitl:
                                     options.dt_s, np.random.default_rng([options.seed, 1]),
                                     split_gust=env.wind_profile != "uniform")
         self.wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
+        self.winch = winch.initial(params.tether.length_m)
+        self.winch_commands = winch_link.WinchCommands()
+        self.winch_mav = mavlink.MAVLink(None, srcSystem=options.system_id,
+                                         srcComponent=winch_link.WINCH_COMPONENT_ID)
+        self.failures = InjectedFailures()
+        self.tether_attached = True
+        self._next_winch_status = 0.0
         self.x = np.asarray(x0, dtype=float)
         self.k = 0
         self.u = np.zeros(4) if brakes_nm is None else np.asarray(brakes_nm, dtype=float)
@@ -178,8 +193,10 @@ class Sitl:
         self._lockstep_started = None
         self._next_progress = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
+        self.winch = winch.advance(self.winch, params.winch, out, self._tether_weight, True, 0.0)
         self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot),
-                                     self.model.wind_at_height(self.x[2], self.wind), self.u)
+                                     self.model.wind_at_height(self.x[2], self.wind), self.u,
+                                     self.winch)
 
     def _follow_wind_shear(self) -> None:
         """A changed SIM_WIND_SHEAR takes effect from the next step (a model with that exponent:
@@ -188,6 +205,19 @@ class Sitl:
         if self.stream.wind_shear != env.wind_shear_exponent:
             env = replace(env, wind_shear_exponent=self.stream.wind_shear)
             self.model = Model(replace(self.model.params, environment=env))
+
+    @property
+    def _tether_weight(self) -> float:
+        t = self.params.tether
+        return t.linear_density_kg_per_m * self.params.environment.gravity_m_per_s2
+
+    def _follow_tether(self, faults, t: float) -> None:
+        """The catenary of the coming step: the winch's length, or none once the tether broke
+        (for good)."""
+        if self.tether_attached and vehicle_faults.tether_broken(faults, t):
+            self.tether_attached = False
+            self.stats.tether_broke_at_s = t
+        self.model = self.model.with_tether(self.winch.length_m, self.tether_attached)
 
     def _home(self):
         g = self.suite.params.gps
@@ -211,7 +241,7 @@ class Sitl:
                 break
             time_usec = int(round(t * 1e6))
             was_lockstep = self.lockstep
-            faults = opts.faults
+            faults = opts.faults + self.failures.faults if self.failures.active else opts.faults
             frame, self.sensor_state = self.suite.step(
                 self.truth, self.k, self.rng, self.sensor_state,
                 gps_outage=vehicle_faults.gps_outage(faults, t))
@@ -248,6 +278,7 @@ class Sitl:
             self.wind = self.wind_field.step(speed + vehicle_faults.gust_speed(faults, t),
                                              direction)
             applied = vehicle_faults.brakes(faults, t, self.u) if faults else self.u
+            self._follow_tether(faults, t)
             clock.lap("wind and faults")
             try:
                 step = self.model.advance(self.x, t, dt, 1, applied, self.wind)
@@ -257,8 +288,11 @@ class Sitl:
                 break
             clock.lap("physics")
             self.x = step.x
+            self.winch = winch.advance(self.winch, self.params.winch, step.outputs,
+                                       self._tether_weight, self.tether_attached, dt,
+                                       *vehicle_faults.winch_faults(faults, t))
             self.truth = truth_from_step(step, self.model.wind_at_height(step.x[2], self.wind),
-                                         applied)
+                                         applied, self.winch, self.tether_attached)
             self.k += 1
             if self.lockstep:
                 self.stats.lockstep_steps += 1
@@ -304,6 +338,8 @@ class Sitl:
         s.bad_frames = self.hil.counters.bad_frames + self.truth_link.counters.bad_frames
         s.rejected_param_sets = self.stream.rejected_param_sets
         s.final_state = self.x.tolist()
+        s.winch_energy_j = self.winch.energy_j
+        s.winch_electrical_energy_j = self.winch.electrical_energy_j
         s.us_per_step = self.clock.us_per_step()
 
     # --- the HIL link -------------------------------------------------------------------------
@@ -326,6 +362,11 @@ class Sitl:
             self._next_instruments = t + 1.0 / INSTRUMENTS_HZ
             packets.extend(m.pack(mav) for m in instruments(
                 mav, time_usec, self.truth.rotor_speeds_rad_s, self.truth.tether_tension_n))
+        if t + 1e-9 >= self._next_winch_status:
+            self._next_winch_status = t + 1.0 / WINCH_STATUS_HZ
+            packets.append(winch_link.status_message(
+                self.winch_mav, time_usec, self.winch, self.params.winch,
+                self.tether_attached).pack(self.winch_mav))
         if beat:
             self._next_hil_heartbeat = t + 1.0
             packets.append(self._heartbeat().pack(mav))
@@ -428,6 +469,8 @@ class Sitl:
                 continue
             if kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
                 self.fc_address = address
+            elif kind in ("COMMAND_LONG", "COMMAND_INT"):
+                self._command(msg, address)
             elif kind == "HIL_ACTUATOR_CONTROLS":
                 self.fc_address = address
                 self._heard_controls = True
@@ -438,6 +481,33 @@ class Sitl:
                 self._note_clamped(controls.clamped)
                 answer = controls
         return answer
+
+    def _command(self, msg, address) -> None:
+        """DO_WINCH (for the winch, component 169) and INJECT_FAILURE (for the vehicle), as the
+        flight controller relays them from its stations; answered by COMMAND_ACK."""
+        if msg.target_system not in (0, self.options.system_id):
+            return
+        t = (self.k + 1) * self.options.dt_s  # acts from the next step (sampled already)
+        if msg.command == mavlink.MAV_CMD_DO_WINCH:
+            self.winch, result, why = self.winch_commands.handle(
+                msg, self.winch, self.params.winch, self.tether_attached)
+            self.stats.winch_commands += result == mavlink.MAV_RESULT_ACCEPTED
+            mav = self.winch_mav
+        elif msg.command == mavlink.MAV_CMD_INJECT_FAILURE:
+            args = command_arguments(msg)
+            result, why = (mavlink.MAV_RESULT_DENIED, "failure: parameters not numbers") \
+                if args is None else self.failures.inject(*args, t, self.u)
+            self.stats.injected_failures += result == mavlink.MAV_RESULT_ACCEPTED
+            mav = self.hil.mav
+        else:
+            return
+        ack = mav.command_ack_encode(msg.command, result, 0, 0, msg.get_srcSystem(),
+                                     msg.get_srcComponent())
+        self.hil.send_bytes(ack.pack(mav), address)
+        if why:
+            severity = (mavlink.MAV_SEVERITY_INFO if result == mavlink.MAV_RESULT_ACCEPTED
+                        else mavlink.MAV_SEVERITY_WARNING)
+            self._statustext(f"SITL: {why}"[:50], severity)
 
     def _note_clamped(self, clamped: int) -> None:
         if clamped:

@@ -29,6 +29,7 @@ from .model.packing import (
     R_THRUST,
     R_TORQUE,
 )
+from .model.winch import WinchState
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,8 @@ class Truth:
     outputs: np.ndarray  # the model's per-step outputs (packing.output_names)
     wind_m_s: np.ndarray  # the wind vector that acted during the step
     brakes_nm: np.ndarray  # u_1..u_4 that acted during the step
+    winch: WinchState | None = None  # the ground winch after the step (None: no winch run)
+    tether_attached: bool = True
 
     def rotor(self, slot: int) -> np.ndarray:
         """One output slot (packing.R_*) for the four rotors."""
@@ -69,10 +72,16 @@ class Truth:
                 values[f"{name}_{r}"] = float(value)
         for i, value in enumerate(self.brakes_nm):
             values[f"U{i + 1}"] = float(value)
+        if self.winch is not None:
+            w = self.winch
+            values.update(WINCH_L=w.length_m, WINCH_V=w.speed_m_s, WINCH_T=w.tension_n,
+                          WINCH_P=w.power_w, WINCH_E=w.energy_j,
+                          TETHER_ON=1.0 if self.tether_attached else 0.0)
         return values
 
 
-def truth_from_step(step: StepResult, wind, brakes) -> Truth:
+def truth_from_step(step: StepResult, wind, brakes, winch: WinchState | None = None,
+                    tether_attached: bool = True) -> Truth:
     x = step.x
     q = x[: layout.N_Q]
     rows, _, omega, _ = frame_angular(q, layout.q_dot_of(x))  # the model's own kinematics
@@ -80,4 +89,5 @@ def truth_from_step(step: StepResult, wind, brakes) -> Truth:
     return Truth(step.t, x, x[layout.POSITION].copy(), x[layout.VELOCITY].copy(),
                  step.x_dot[layout.VELOCITY].copy(), c_f,
                  c_f @ np.array(omega), q[layout.ATTITUDE].copy(), step.outputs,
-                 np.asarray(wind, dtype=float), np.asarray(brakes, dtype=float))
+                 np.asarray(wind, dtype=float), np.asarray(brakes, dtype=float), winch,
+                 tether_attached)

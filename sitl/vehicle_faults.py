@@ -6,8 +6,14 @@ functions of the fault list and the time.
     brake_dead      rotor's brake applies nothing (u = 0)
     sensor_stuck    sensor (imu, magnetometer, barometer) keeps reporting its reading at onset
     sensor_dropout  sensor (imu, magnetometer, barometer) sends nothing new
+    sensor_intermittent  sensor (imu, magnetometer, barometer) sends nothing in every second
+                    second from its onset (1 s on, 1 s off)
     gps_outage      the GPS reports no fix
     gust            the mean wind rises by speed_m_s along its direction
+    tether_break    the tether parts at the anchor: the vehicle is free (for good: no
+                    duration_s)
+    tether_snag     the line is stuck: its length stays whatever the winch does
+    winch_runaway   the winch pays out at full speed whatever it is told
 Each starts at t_s and lasts duration_s (for ever if not given). Draws from the sensor
 generator are not changed by a fault, so everything but the faulty part stays as it was.
 A new kind: its entry in KINDS (keys and description) and where it acts, both in this file
@@ -79,8 +85,14 @@ KINDS = {
     "sensor_stuck": FaultKind(("sensor",), lambda f: f"{f.sensor} stuck"),
     "sensor_dropout": FaultKind(("sensor",), lambda f: f"{f.sensor} out"),
     "gps_outage": FaultKind((), lambda f: "GPS outage"),
+    "sensor_intermittent": FaultKind(("sensor",), lambda f: f"{f.sensor} intermittent"),
     "gust": FaultKind(("speed_m_s",), lambda f: f"gust +{f.speed_m_s:g} m/s"),
+    "tether_break": FaultKind((), lambda f: "tether broken, vehicle free"),
+    "tether_snag": FaultKind((), lambda f: "tether snagged"),
+    "winch_runaway": FaultKind((), lambda f: "winch runaway"),
 }
+SENSOR_FAULTS = ("sensor_stuck", "sensor_dropout", "sensor_intermittent")
+INTERMITTENT_PERIOD_S = 2.0  # on for the first half, off for the second
 
 
 # --- parsing ------------------------------------------------------------------------------
@@ -110,6 +122,9 @@ def parse_fault(where: str, raw: Any, duration_s: float = FOREVER_S) -> VehicleF
     unknown = sorted(set(raw) - set(allowed))
     if unknown:
         raise FaultError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
+    if kind == "tether_break" and "duration_s" in raw:
+        raise FaultError(f"{where} (tether_break): a broken tether stays broken; "
+                         f"remove duration_s")
     missing = [k for k in ("t_s", *needed) if k not in raw]
     if missing:
         raise FaultError(f"{where} ({kind}): missing {', '.join(missing)}")
@@ -174,22 +189,35 @@ def gps_outage(faults, t: float) -> bool:
     return any(f.kind == "gps_outage" and f.active(t) for f in faults)
 
 
+def tether_broken(faults, t: float) -> bool:
+    return any(f.kind == "tether_break" and f.active(t) for f in faults)
+
+
+def winch_faults(faults, t: float) -> tuple[bool, bool]:
+    """(snagged, runaway) at t."""
+    active = {f.kind for f in faults if f.active(t)}
+    return "tether_snag" in active, "winch_runaway" in active
+
+
 def sensor_frame(faults, t: float, frame: SensorFrame, frozen: dict):
     """The frame as the faulty sensors report it; `frozen` keeps the readings at a stuck
-    sensor's onset (returned updated)."""
-    frozen = dict(frozen)
+    sensor's onset (returned updated: a sensor no longer stuck is forgotten)."""
     readings, bits = dict(frame.readings), frame.fields_updated
+    stuck = set()
+    frozen = dict(frozen)
     for f in faults:
-        if f.kind not in ("sensor_stuck", "sensor_dropout") or not f.active(t):
-            if f.kind == "sensor_stuck":
-                frozen.pop(f.sensor, None)
+        if f.kind not in SENSOR_FAULTS or not f.active(t):
             continue
-        if f.kind == "sensor_dropout":
+        if f.kind == "sensor_stuck":
+            stuck.add(f.sensor)
+            if readings[f.sensor] is not None:
+                frozen.setdefault(f.sensor, readings[f.sensor])
+                readings[f.sensor] = frozen[f.sensor]
+        elif f.kind == "sensor_dropout" or (t - f.t_s) % INTERMITTENT_PERIOD_S >= \
+                0.5 * INTERMITTENT_PERIOD_S:
             readings[f.sensor] = None
             bits &= ~BY_NAME[f.sensor].bits
-        elif readings[f.sensor] is not None:
-            frozen.setdefault(f.sensor, readings[f.sensor])
-            readings[f.sensor] = frozen[f.sensor]
+    frozen = {name: value for name, value in frozen.items() if name in stuck}
     return SensorFrame(frame.k, frame.t_s, bits, readings), frozen
 
 

@@ -9,7 +9,8 @@ from flight_controller.parameters import REFERENCE_LIMITS_DEG, ParameterFileErro
 
 
 def _fc():
-    face = SimpleNamespace(gcs_timeout_s=5.0, reference_limits_deg=dict(REFERENCE_LIMITS_DEG))
+    face = SimpleNamespace(gcs_timeout_s=5.0, reference_limits_deg=dict(REFERENCE_LIMITS_DEG),
+                           failure_injection_enabled=True)
     return SimpleNamespace(autopilot=Autopilot(rate_hz=100.0), face=face)
 
 
@@ -26,10 +27,17 @@ def test_every_gain_limit_and_rate_is_a_parameter(table):
                            "MAX_WIND_TAU", "MAX_BETA_RATE", "MAX_BETA_MARGIN", "CTRL_RATE_HZ",
                            "GCS_TIMEOUT_S",
                            "REF_BETA_MIN", "REF_BETA_MAX", "REF_XI_MIN", "REF_XI_MAX",
-                           "REF_CHI_MIN", "REF_CHI_MAX"]
+                           "REF_CHI_MIN", "REF_CHI_MAX", "SYS_FAILURE_EN"]
     assert table.get("KP_BETA") == 100.0 and table.get("U_MIN_NM") == -1.0
     assert table.get("CTRL_RATE_HZ") == 100.0 and table.get("REF_BETA_MAX") == 15.0
     assert all(len(name) <= 16 for name in table.names)
+
+
+def test_failure_injection_switch_takes_zero_or_one(table):
+    assert table.get("SYS_FAILURE_EN") == 1.0  # a simulator's default: on (docs/winch.md)
+    assert table.set("SYS_FAILURE_EN", 0.0) and not table.fc.face.failure_injection_enabled
+    assert not table.set("SYS_FAILURE_EN", 0.5) and table.get("SYS_FAILURE_EN") == 0.0
+    assert table.set("SYS_FAILURE_EN", 1.0) and table.fc.face.failure_injection_enabled
 
 
 def test_rates_and_reference_limits_are_checked(table):

@@ -56,8 +56,8 @@ def test_listed_from_the_start_then_told_then_set_through_the_sitl(rig):
     fc, sitl, table, station = rig
     _ask(fc, station, station.mav.param_request_list_encode(1, 1))
     listed = _values(station)
-    assert len(listed) == 34 and {m.param_count for m in listed} == {34}
-    sim = {mavlink_text(m.param_id): m.param_value for m in listed if m.param_index >= 31}
+    assert len(listed) == 35 and {m.param_count for m in listed} == {35}
+    sim = {mavlink_text(m.param_id): m.param_value for m in listed if m.param_index >= 32}
     assert set(sim) == {"SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_SHEAR"}
     assert all(map(math.isnan, sim.values()))
     fc.relay.service()
@@ -68,7 +68,7 @@ def test_listed_from_the_start_then_told_then_set_through_the_sitl(rig):
     _ask(fc, station, station.mav.param_set_encode(1, 1, b"SIM_WIND_SPD", 12.0,
                                                   mavlink.MAV_PARAM_TYPE_REAL32))
     _pump(fc, sitl, table)
-    assert [(m.param_index, m.param_value) for m in _values(station)] == [(31, 12.0)]
+    assert [(m.param_index, m.param_value) for m in _values(station)] == [(32, 12.0)]
     _ask(fc, station, station.mav.param_set_encode(1, 1, b"SIM_WIND_SPD", 99.0,
                                                   mavlink.MAV_PARAM_TYPE_REAL32))
     _pump(fc, sitl, table)

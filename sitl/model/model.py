@@ -31,7 +31,17 @@ from .integrator import (
 )
 from .kinematics import element_positions
 from .mechanics import mass_and_bias, momenta, potential_energy
-from .packing import N_OUT, P_HUB_RADIUS, ModelStatus, PackedModel, output_names, pack, wind_vector
+from .packing import (
+    N_OUT,
+    P_HUB_RADIUS,
+    P_TETHER_LENGTH,
+    P_TETHER_ON,
+    ModelStatus,
+    PackedModel,
+    output_names,
+    pack,
+    wind_vector,
+)
 from .params import VehicleParams
 
 _STATUS_TEXT = {
@@ -78,6 +88,27 @@ class Model:
         self.limits[L_MAX_TILT] = math.radians(lim.max_tilt_deg)
         env = self.params.environment
         self.default_wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
+
+    def with_tether(self, length_m: float, attached: bool = True) -> Model:
+        """The same model with another unstretched tether length (the winch reels it), or with
+        no tether at all (it broke). Cheap: the compiled kernels are shared, one array is
+        copied; `params` keeps the tether's initial length."""
+        k = self.packed
+        if length_m == k.p[P_TETHER_LENGTH] and attached == (k.p[P_TETHER_ON] != 0.0):
+            return self
+        p = k.p.copy()
+        p[P_TETHER_LENGTH] = length_m
+        if not attached:
+            p[P_TETHER_ON] = 0.0
+        return Model(self.params, packed=k._replace(p=p))
+
+    @property
+    def tether_length_m(self) -> float:
+        return float(self.packed.p[P_TETHER_LENGTH])
+
+    @property
+    def tether_attached(self) -> bool:
+        return self.packed.p[P_TETHER_ON] != 0.0
 
     # --- the pure functions -------------------------------------------------------------
     def _args(self):

@@ -157,6 +157,27 @@ class LimitParams:
 
 
 @dataclass(frozen=True)
+class WinchParams:
+    """The ground winch at the anchor that reels the tether (sitl/model/winch.py, docs/winch.md);
+    the tether's length_m is its length at the start."""
+
+    max_speed_m_per_s: float = parameter(2.0, "m/s", 0.01, 20.0, "assumed",
+                                         "fastest line speed, either way")
+    max_acceleration_m_per_s2: float = parameter(0.5, "m/s^2", 0.01, 20.0, "assumed",
+                                                 "largest change of line speed per second")
+    tension_limit_n: float = parameter(1500.0, "N", 1.0, 1e6, "assumed",
+                                       "tension at the drum above which the slip clutch pays out")
+    slip_gain_m_per_s_per_n: float = parameter(0.01, "m/s/N", 1e-5, 10.0, "assumed",
+                                               "pay-out speed per newton above the limit")
+    min_length_m: float = parameter(50.0, "m", 1.0, 1e5, "assumed",
+                                    "shortest line: fully retracted")
+    max_length_m: float = parameter(2000.0, "m", 1.0, 1e5, "assumed",
+                                    "longest line: the drum's capacity")
+    efficiency: float = parameter(0.9, "-", 0.1, 1.0, "assumed",
+                                  "motor/generator efficiency, each way")
+
+
+@dataclass(frozen=True)
 class VehicleParams:
     """Everything the model needs: one section per physical part."""
 
@@ -166,6 +187,7 @@ class VehicleParams:
     tether: TetherParams = field(default_factory=TetherParams)
     environment: EnvironmentParams = field(default_factory=EnvironmentParams)
     limits: LimitParams = field(default_factory=LimitParams)
+    winch: WinchParams = field(default_factory=WinchParams)
 
     def __post_init__(self) -> None:
         check_consistency(self)
