@@ -17,6 +17,9 @@ key becomes which command):
                              agrees
     ModeChange               MAV_CMD_DO_SET_MODE with the mode's custom_mode, resent until the
                              HEARTBEAT reports it
+    WinchCommand             MAV_CMD_DO_WINCH to the winch (component 169) through the flight
+                             controller, resent (confirmation + 1: the winch does it once) until
+                             its COMMAND_ACK; a refusal is logged in /events
 A newer command of another kind of target replaces an unconfirmed one (an attitude target
 selects attitude mode, an altitude target or mode change another), so a late resend cannot
 undo it.
@@ -57,7 +60,16 @@ from mavlink_io.identity import (
 )
 from mavlink_io.step_clock import StepClock
 
-from .actions import ACTIONS, AltitudeTarget, LateralTarget, ModeChange, Parameter, Reference
+from .actions import (
+    ACTIONS,
+    AltitudeTarget,
+    LateralTarget,
+    ModeChange,
+    Parameter,
+    Reference,
+    WinchCommand,
+    winch_command,
+)
 from .flight_log import FlightLog, float32_record, json_bytes
 from .scene import SCENE, TRANSFORMS, Scene
 from .tlog import TelemetryLog
@@ -67,6 +79,12 @@ SCENE_INTERVAL_S = 0.5
 ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5,
                   "lateral": 1e-5, "mode": 0.0}
 MODE_KINDS = ("altitude", "lateral", "mode")  # commands that leave attitude mode
+WINCH_ACTION_IDS = {"relaxed": mavlink.WINCH_RELAXED,
+                    "relative_length": mavlink.WINCH_RELATIVE_LENGTH_CONTROL,
+                    "rate": mavlink.WINCH_RATE_CONTROL, "lock": mavlink.WINCH_LOCK}
+WINCH_VALUES = {"WINCH_L": "winch_length_m", "WINCH_V": "winch_speed_m_s",
+                "WINCH_T": "winch_tension_n", "WINCH_P": "winch_power_w",
+                "WINCH_E": "winch_energy_j", "TETHER_ON": "tether_attached"}
 Y_ONLY = (Z_ONLY | Z_IGNORE) & ~Y_IGNORE  # SET_POSITION_TARGET_LOCAL_NED with only y set
 REFERENCE_NAMES = ("xi_ref_deg", "beta_ref_deg", "chi_ref_deg")
 IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
@@ -192,6 +210,8 @@ class ScriptedStation:
             self.truth["tension_n"] = value
         elif name[:1] == "U" and name[1:].isdigit():
             self.truth[f"u{name[1:]}_nm"] = value
+        elif name in WINCH_VALUES:
+            self.truth[WINCH_VALUES[name]] = value
         else:
             for prefix, key in (("OMEGA_", "omega_{}_rad_s"), ("THRUST_", "thrust_{}_n"),
                                 ("MU_", "mu_{}")):
@@ -248,6 +268,8 @@ class ScriptedStation:
             self._confirm("fc", "mode", msg.custom_mode)
             if msg.custom_mode == ATTITUDE.custom_mode:
                 self.altitude_target_m = math.nan  # no altitude target is flown
+        elif kind == "COMMAND_ACK" and msg.command == mavlink.MAV_CMD_DO_WINCH:
+            self._winch_answer(msg.result)
         elif kind == "POSITION_TARGET_LOCAL_NED":
             self._altitude_echo(-float(msg.z))
             if not msg.type_mask & Y_IGNORE:
@@ -348,6 +370,9 @@ class ScriptedStation:
             elif isinstance(command, Parameter):
                 self._queue(Pending("param", command.target, command.name,
                                     command.to_param(value)))
+        command = winch_command(changes)
+        if command is not None:
+            self._queue(Pending("winch", "fc", "winch", command))
         if reference_changed:
             self.commanded_mode = ATTITUDE.custom_mode
             self._queue(Pending("attitude", "fc", "attitude", list(self.reference_deg)))
@@ -365,7 +390,7 @@ class ScriptedStation:
         replaced = {}
         for key in changes:
             command = ACTIONS[key].chain
-            if isinstance(command, (AltitudeTarget, LateralTarget, ModeChange)):
+            if isinstance(command, (AltitudeTarget, LateralTarget, ModeChange, WinchCommand)):
                 continue
             name = (REFERENCE_NAMES[command.index] if isinstance(command, Reference)
                     else command.name)
@@ -389,6 +414,11 @@ class ScriptedStation:
             return  # not heard from yet: _resend_due tries again
         if command.kind in MODE_KINDS:
             msg = self._mode_message(link, command)
+        elif command.kind == "winch":
+            action, length, rate = command.value
+            msg = link.mav.command_long_encode(SYSTEM_ID, mavlink.MAV_COMP_ID_WINCH,
+                                               mavlink.MAV_CMD_DO_WINCH, min(command.sends, 255),
+                                               1, WINCH_ACTION_IDS[action], length, rate, 0, 0, 0)
         elif command.kind == "attitude":
             xi, beta, chi = (math.radians(v) for v in command.value)
             q = conventions.quaternion_from_euler(*conventions.euler_from_model(xi, beta, chi))
@@ -420,6 +450,17 @@ class ScriptedStation:
                                             mavlink.MAV_CMD_DO_SET_MODE, 0,
                                             mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                                             command.value, 0, 0, 0, 0, 0)
+
+    def _winch_answer(self, result: int) -> None:
+        """The winch's COMMAND_ACK ends the winch command's resends; a refusal is an event."""
+        pending = [p for p in self.pending if p.kind == "winch"]
+        if not pending:
+            return
+        self.pending.remove(pending[0])
+        if result != mavlink.MAV_RESULT_ACCEPTED:
+            self.log.record("/events", self.t_ns, {"t_s": self.t_s, "source": "winch",
+                                                   "refused": list(pending[0].value),
+                                                   "result": int(result)})
 
     def _resend_due(self) -> None:
         now = time.monotonic()

@@ -79,7 +79,11 @@ def _chain_figures(result: ChainResult, series: dict, estimate: dict) -> dict:
                    sitl.get("lockstep_losses"), "stale_controls": sitl.get("stale_controls"),
                "bad_frames": sitl.get("bad_frames"), "station_resends": result.station_resends,
                "control_period_p99_ms": fc.get("control_period_p99_ms"),
-               "statustexts": result.statustexts[-20:]}
+               "statustexts": result.statustexts[-20:],
+               "winch_energy_j": sitl.get("winch_energy_j"),  # the SITL's, every 4 ms step
+               "winch_electrical_energy_j": sitl.get("winch_electrical_energy_j"),
+               "injected_failures": sitl.get("injected_failures"),
+               "tether_broke_at_s": sitl.get("tether_broke_at_s")}
     if series["t_s"].size >= 2:
         figures["estimator_error_deg"] = estimator_error(series, estimate, after_s=10.0)
     return figures

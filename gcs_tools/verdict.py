@@ -98,11 +98,30 @@ def summarize(scenario: Scenario, series, checks: list[dict], *, divergence=None
         "mu_before": {r: _mean(series, f"mu_{r}", before) for r in ROTORS},
         "mu_after": {r: _mean(series, f"mu_{r}", after) for r in ROTORS},
         "u_mean_after_nm": [_mean(series, f"u{i + 1}_nm", after) for i in range(4)],
+        "winch": winch_summary(series),
         "checks": checks,
         "diverged": None if divergence is None else str(divergence),
     }
     summary["passed"] = divergence is None and all(c["passed"] is True for c in checks)
     return summary
+
+
+def winch_summary(series) -> dict | None:
+    """What the winch did: the line's range, the energy it made (its own integral, and the
+    recorded tension times speed integrated again, a check of the first), the tether's fate."""
+    if "winch_length_m" not in series or not np.any(np.isfinite(series["winch_length_m"])):
+        return None
+    t, length = series["t_s"], series["winch_length_m"]
+    power = np.nan_to_num(series["winch_tension_n"] * series["winch_speed_m_s"])
+    attached = series["tether_attached"]
+    broke = np.flatnonzero(attached < 0.5)
+    return {"length_initial_m": float(length[0]), "length_final_m": float(length[-1]),
+            "paid_out_m": float(length[-1] - length[0]),
+            "energy_j": float(np.nanmax(series["winch_energy_j"][-1:])),
+            "energy_from_series_j": float(np.trapezoid(power, t)),
+            "peak_tension_n": float(np.nanmax(series["winch_tension_n"])),
+            "peak_power_w": float(np.nanmax(np.abs(power))),
+            "tether_broke_at_s": float(t[broke[0]]) if broke.size else None}
 
 
 def step_metrics(series, t_step_s: float, signal: str, before: float, after: float,
