@@ -1,4 +1,5 @@
-"""The paper's figures from a run's time series: attitude control (6 panels), rotor states (4)."""
+"""The paper's figures from a run's time series: attitude control (6 panels), rotor states (4);
+the winch's (4) when it moved or the tether broke."""
 
 from __future__ import annotations
 
@@ -169,6 +170,55 @@ def estimator_figure(truth, estimate, path: Path, title: str = "") -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
     fig.suptitle(title or "estimator vs truth")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def winch_moved(series) -> bool:
+    """Whether the run used the winch (the line moved) or lost its tether: a figure's worth."""
+    length = series.get("winch_length_m")
+    if length is None or not np.any(np.isfinite(length)):
+        return False
+    return bool(np.nanmax(length) - np.nanmin(length) > 1e-6
+                or np.any(series["tether_attached"] < 0.5))
+
+
+def winch_figure(series, path: Path, title: str = "") -> Path:
+    """The winch: line length and altitude; line speed; tension at the drum and at the vehicle;
+    power made and the energy it adds up to."""
+    plt = _pyplot()
+    t = series["t_s"]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    (a, b), (c, d) = axes
+    a.plot(t, series["winch_length_m"], "k", label=r"line length $l_t$")
+    a.plot(t, series["z_c_m"], color="tab:blue", label=r"altitude $z_c$")
+    a.set_ylabel("m")
+    a.set_title("(a) line length and altitude")
+    a.legend(loc="best")
+    b.plot(t, series["winch_speed_m_s"], "k")
+    b.set_ylabel("line speed (m/s, + paying out)")
+    b.set_title("(b) line speed")
+    c.plot(t, series["winch_tension_n"], "k", label="at the drum")
+    c.plot(t, series["tension_n"], color="tab:red", lw=1, label="at the vehicle")
+    c.set_ylabel("tension (N)")
+    c.set_title("(c) tether tension")
+    c.legend(loc="best")
+    d.plot(t, series["winch_power_w"], "k", label="power made (W)")
+    d.set_ylabel("power (W)")
+    d.set_title("(d) power made (+) and energy")
+    energy = d.twinx()
+    energy.plot(t, series["winch_energy_j"] / 1e3, color="tab:green", label="energy (kJ)")
+    energy.set_ylabel("energy made (kJ)", color="tab:green")
+    broke = np.flatnonzero(series["tether_attached"] < 0.5)
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+        if broke.size:
+            ax.axvline(t[broke[0]], color="tab:red", ls="--", lw=1)
+    for ax in (c, d):
+        ax.set_xlabel("time (s)")
+    fig.suptitle(title or "Winch")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -12,7 +12,7 @@ import numpy as np
 from .chain import INTERRUPTED, ChainResult
 from .flight_log import json_safe
 from .log_series import estimator_error, series_from_log
-from .plots import attitude_figure, estimator_figure, rotor_figure
+from .plots import attitude_figure, estimator_figure, rotor_figure, winch_figure, winch_moved
 from .scenario import Scenario
 from .verdict import evaluate_check, summarize
 
@@ -20,6 +20,8 @@ from .verdict import evaluate_check, summarize
 def draw_figures(series: dict, out: Path, title: str, estimate: dict | None = None) -> None:
     attitude_figure(series, out / "attitude_control.png", title)
     rotor_figure(series, out / "rotor_states.png", title)
+    if winch_moved(series):
+        winch_figure(series, out / "winch.png", title)
     if estimate is not None and estimate["t_s"].size > 1:
         estimator_figure(series, estimate, out / "estimator.png", title)
 

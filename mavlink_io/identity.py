@@ -32,7 +32,9 @@ TRIM_BRAKE_NAMES = tuple(f"TRIM_U{i}" for i in range(1, 5))  # the trim's steady
 # them after its own, so their count never changes): name -> allowed range.
 SIM_PARAMETERS = {"SIM_WIND_SPD": (0.0, 60.0),  # mean wind speed, m/s
                   "SIM_WIND_DIR": (-360.0, 360.0),  # where it comes FROM, deg from north
-                  "SIM_WIND_SHEAR": (0.0, 1.0)}  # the power-law wind profile's exponent
+                  "SIM_WIND_SHEAR": (0.0, 1.0),  # the power-law wind profile's exponent
+                  "SIM_TETHER_FAIL": (0.0, 3.0)}  # 0 none, 1 break, 2 snag, 3 winch runaway
+TETHER_FAILURES = ("none", "tether_break", "tether_snag", "winch_runaway")  # SIM_TETHER_FAIL
 HOME = (28.6024, -81.2001, 30.0)  # the anchor: lat deg, lon deg, alt m AMSL (UCF, Orlando)
 
 # --- the HIL link -----------------------------------------------------------------------------

@@ -47,6 +47,14 @@ class InjectedFailures:
     def faults(self) -> tuple[VehicleFault, ...]:
         return tuple(f for group in self.active.values() for f in group)
 
+    def set_tether(self, kind: str, t_s: float) -> None:
+        """SIM_TETHER_FAIL: one tether event (a kind of vehicle_faults, or "none") from t_s;
+        a break already made stays (the SITL latches it)."""
+        if kind == "none":
+            self.active.pop("tether", None)
+        else:
+            self.active["tether"] = (VehicleFault(kind, t_s),)
+
     def inject(self, unit: int, kind: int, instance: int, t_s: float, brakes_nm) -> tuple:
         """(MAV_RESULT, what to say) for one INJECT_FAILURE at simulated time t_s; brakes_nm:
         the torques commanded now (a stuck motor keeps its own)."""

@@ -58,6 +58,7 @@ from mavlink_io.identity import (
     SITL_COMPONENT_ID,
     SPIN_S,
     SYSTEM_ID,
+    TETHER_FAILURES,
     TRUTH_PORT,
     TRUTH_QUATERNION_HZ,
 )
@@ -452,6 +453,7 @@ class Sitl:
             ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - spin))
         if self.truth_link.sock in ready:  # SIM_*: the wind field reads them
             for name in self.stream.handle(self.truth_link.receive()):
+                self._on_sim_parameter(name)
                 if self.fc_address is not None:  # the flight controller relays them
                     self.hil_params.send_value(name, self.fc_address)
         if self.hil.sock not in ready:
@@ -465,6 +467,7 @@ class Sitl:
             if kind in PARAMETER_MESSAGES:
                 name = self.hil_params.handle(msg, address)
                 if name is not None:
+                    self._on_sim_parameter(name)
                     self.stream.announce(name)  # changed through the flight controller
                 continue
             if kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
@@ -481,6 +484,12 @@ class Sitl:
                 self._note_clamped(controls.clamped)
                 answer = controls
         return answer
+
+    def _on_sim_parameter(self, name: str) -> None:
+        """SIM_TETHER_FAIL acts from the next step (the wind parameters are read every step)."""
+        if name == "SIM_TETHER_FAIL":
+            self.failures.set_tether(TETHER_FAILURES[self.stream.tether_failure],
+                                     (self.k + 1) * self.options.dt_s)
 
     def _command(self, msg, address) -> None:
         """DO_WINCH (for the winch, component 169) and INJECT_FAILURE (for the vehicle), as the

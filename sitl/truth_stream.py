@@ -10,6 +10,9 @@ In: the parameter protocol for the environment, so a scenario or a person can ch
                   0 = from the north, which is the model's wind along +X since north = -X)
     SIM_WIND_SHEAR  exponent alpha of the power-law wind profile (0..1; the mean wind at height
                   z is SIM_WIND_SPD (z / z_ref)^alpha); the other profiles ignore it
+    SIM_TETHER_FAIL a tether event now (ArduPilot's way of injecting simulated failures): 0 none,
+                  1 the tether breaks (for good), 2 the line snags, 3 the winch runs away;
+                  0 clears a snag or a runaway
 Out-of-range or non-finite PARAM_SETs are answered with the unchanged value, unknown names not
 at all (mavlink_io.parameters serves the protocol). The same table is served on the HIL link,
 where the flight controller relays it into the vehicle's parameter list; a change made on
@@ -47,7 +50,7 @@ class SimParameters:
                  wind_shear: float = 1.0 / 7.0):
         self.values = {"SIM_WIND_SPD": wind_speed,
                        "SIM_WIND_DIR": wind_from_direction_deg(wind_direction_deg),
-                       "SIM_WIND_SHEAR": wind_shear}
+                       "SIM_WIND_SHEAR": wind_shear, "SIM_TETHER_FAIL": 0.0}
 
     @property
     def names(self) -> list[str]:
@@ -58,7 +61,7 @@ class SimParameters:
 
     def set(self, name: str, value: float) -> bool:
         low, high = SIM_PARAMS[name]
-        if not low <= value <= high:
+        if not low <= value <= high or (name == "SIM_TETHER_FAIL" and value != round(value)):
             return False
         self.values[name] = value
         return True
@@ -90,6 +93,11 @@ class TruthStream:
     def wind(self) -> tuple[float, float]:
         """(speed m/s, model direction deg) as the parameters now say."""
         return self.values["SIM_WIND_SPD"], model_direction_deg(self.values["SIM_WIND_DIR"])
+
+    @property
+    def tether_failure(self) -> int:
+        """SIM_TETHER_FAIL: the index of the tether event in identity.TETHER_FAILURES."""
+        return int(self.values["SIM_TETHER_FAIL"])
 
     @property
     def wind_shear(self) -> float:

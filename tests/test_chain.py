@@ -93,7 +93,7 @@ def test_unsupported_command_is_acknowledged_as_such(chain):
 
 
 def test_parameter_protocol_sets_and_refuses(chain):
-    assert chain["listed"].param_count == 35  # 32 own, the SITL's 3 relayed (SIM_*)
+    assert chain["listed"].param_count == 36  # 32 own, the SITL's 4 relayed (SIM_*)
     assert chain["accepted"].param_value == 90.0
     assert chain["refused"].param_value == 90.0  # -5 is out of range: unchanged
 
@@ -116,5 +116,5 @@ def test_global_position_from_the_estimate(chain):
 
 def test_parameter_re_reads_by_index_and_by_name(chain):
     """QGroundControl re-reads missing parameters one by one after the list."""
-    assert chain["by_index"].param_id == "KI_XI" and chain["by_index"].param_count == 35
+    assert chain["by_index"].param_id == "KI_XI" and chain["by_index"].param_count == 36
     assert chain["by_name"].param_index == 5 and chain["by_name"].param_value == 2.0

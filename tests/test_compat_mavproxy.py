@@ -65,7 +65,8 @@ def session(tmp_path_factory):
 def test_mavproxy_downloads_every_parameter_the_sitls_included(session):
     output, fc, _ = session
     assert f"Received {len(fc['parameters']) + len(fc['sim_parameters'])} parameters" in output
-    assert set(fc["sim_parameters"]) == {"SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_SHEAR"}
+    assert set(fc["sim_parameters"]) == {"SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_SHEAR",
+                                         "SIM_TETHER_FAIL"}
 
 
 def test_mavproxy_param_set_changes_the_gain_and_the_wind(session):

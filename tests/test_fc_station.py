@@ -17,7 +17,7 @@ from tests.station import Station
 
 pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
 
-N_PARAMS = 35  # 32 own, the SITL's 3 relayed (listed from the start)
+N_PARAMS = 36  # 32 own, the SITL's 4 relayed (listed from the start)
 
 
 @pytest.fixture(scope="module")

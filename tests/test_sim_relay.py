@@ -56,15 +56,16 @@ def test_listed_from_the_start_then_told_then_set_through_the_sitl(rig):
     fc, sitl, table, station = rig
     _ask(fc, station, station.mav.param_request_list_encode(1, 1))
     listed = _values(station)
-    assert len(listed) == 35 and {m.param_count for m in listed} == {35}
+    assert len(listed) == 36 and {m.param_count for m in listed} == {36}
     sim = {mavlink_text(m.param_id): m.param_value for m in listed if m.param_index >= 32}
-    assert set(sim) == {"SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_SHEAR"}
+    assert set(sim) == {"SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_SHEAR", "SIM_TETHER_FAIL"}
     assert all(map(math.isnan, sim.values()))
     fc.relay.service()
     _pump(fc, sitl, table)
     told = {mavlink_text(m.param_id): m.param_value for m in _values(station)}
     assert told == pytest.approx({"SIM_WIND_SPD": 10.0, "SIM_WIND_DIR": 0.0,
-                                  "SIM_WIND_SHEAR": 1.0 / 7.0})  # announced once known
+                                  "SIM_WIND_SHEAR": 1.0 / 7.0,
+                                  "SIM_TETHER_FAIL": 0.0})  # announced once known
     _ask(fc, station, station.mav.param_set_encode(1, 1, b"SIM_WIND_SPD", 12.0,
                                                   mavlink.MAV_PARAM_TYPE_REAL32))
     _pump(fc, sitl, table)

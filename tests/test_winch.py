@@ -85,6 +85,23 @@ def test_snag_holds_the_length_and_runaway_pays_out_whatever_is_commanded():
     assert run(runaway, 10.0).speed_m_s == P.max_speed_m_per_s
 
 
+def test_after_a_runaway_the_length_control_reels_back_without_a_jump():
+    s = winch.command(winch.initial(1000.0), P, "relative_length", length_m=5.0, rate_m_s=1.0)
+    s = run(replace(s, runaway=True), 10.0)  # well past the target: 1000 + 16 m
+    before = s.length_m
+    s = winch.step(replace(s, runaway=False), P, 300.0, DT)
+    assert abs(s.length_m - before) <= P.max_speed_m_per_s * DT  # no jump to the target
+    s = run(s, 60.0)
+    assert s.length_m == 1005.0 and s.speed_m_s == 0.0
+
+
+def test_the_slip_clutch_acts_at_once_not_at_the_motors_acceleration():
+    s = winch.command(winch.initial(1000.0), P, "rate", rate_m_s=-1.0)
+    s = run(s, 4.0)  # reeling in at 1 m/s
+    s = winch.step(s, P, P.tension_limit_n + 100.0, DT)
+    assert s.speed_m_s == pytest.approx(P.slip_gain_m_per_s_per_n * 100.0)
+
+
 def test_the_drum_ends_stop_the_line_and_bad_targets_name_the_range():
     short = winch.command(winch.initial(P.min_length_m + 1.0), P, "rate", rate_m_s=-2.0)
     assert run(short, 10.0).length_m == pytest.approx(P.min_length_m, abs=0.01)

@@ -107,3 +107,24 @@ def test_sys_failure_en_zero_denies_injection(vehicle):
     station.send(station.mav.param_set_encode(1, 1, b"SYS_FAILURE_EN", 1.0, 9))
     station.wait_message("PARAM_VALUE", lambda m: m.param_id == "SYS_FAILURE_EN"
                          and m.param_value == 1.0)
+
+
+def test_sim_tether_fail_snags_the_line_and_clearing_it_frees_it(vehicle):
+    """SIM_TETHER_FAIL = 2 (the SITL's, relayed in the vehicle's list): a snag stops a moving
+    line and clears HEALTHY; 0 frees it."""
+    station = vehicle
+    assert _winch(station, mavlink.WINCH_RATE_CONTROL, rate=0.5).result == \
+        mavlink.MAV_RESULT_ACCEPTED
+    _status(station, lambda m: m.speed == pytest.approx(0.5))
+    station.send(station.mav.param_set_encode(1, 1, b"SIM_TETHER_FAIL", 2.0, 9))
+    station.wait_message("PARAM_VALUE", lambda m: m.param_id == "SIM_TETHER_FAIL"
+                         and m.param_value == 2.0)
+    snagged = _status(station, lambda m: m.speed == 0.0)
+    assert not snagged.status & HEALTHY
+    assert station.said("tether snagged") or station.wait_text("tether snagged", 5)
+    held = _status(station, lambda m: m.time_usec > snagged.time_usec + 1_000_000)
+    assert held.line_length == pytest.approx(snagged.line_length)
+    station.send(station.mav.param_set_encode(1, 1, b"SIM_TETHER_FAIL", 0.0, 9))
+    freed = _status(station, lambda m: m.status & HEALTHY and m.speed > 0.0)
+    assert freed.line_length > held.line_length
+    assert _winch(station, mavlink.WINCH_LOCK).result == mavlink.MAV_RESULT_ACCEPTED

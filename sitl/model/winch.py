@@ -10,10 +10,10 @@ catenary (Model.with_tether). The speed is positive paying out (the tether lengt
     lock             the brake holds: the speed ramps to zero
 Limits, in every action: |speed| <= max_speed, |acceleration| <= max_acceleration; the line
 does not move beyond min_length (retracted) or max_length (the drum's capacity); above
-tension_limit the slip clutch pays out at slip_gain * (T - limit) (a tension the winch will
-not hold). Faults: a snag holds the length
-whatever the winch does (the drum stops); a runaway pays out at max speed whatever is
-commanded. The mechanical power made is P = T v (T the tension at the drum, v the line speed;
+tension_limit the slip clutch pays out at slip_gain * (T - limit) at once (a tension the winch
+will not hold). Faults: a snag holds the length whatever the winch does (the drum stops); a
+runaway pays out at max speed whatever is commanded (after it, a relative_length reels back
+to its target). The mechanical power made is P = T v (T the tension at the drum, v the line speed;
 positive paying out: the generator brakes the drum), the electrical P_e = eta P made, P / eta
 taken when motoring. (docs/winch.md)
 """
@@ -101,11 +101,11 @@ def _limit(wanted: float, state: WinchState, params, dt: float) -> float:
 
 def step(state: WinchState, params, tension_n: float, dt: float) -> WinchState:
     """The winch after dt (s) with tension_n (N) at the drum during the step."""
-    wanted = _wanted_speed(state, params, tension_n)
+    speed = _limit(_wanted_speed(state, params, tension_n), state, params, dt)
     slipping = tension_n > params.tension_limit_n and not state.runaway
-    if slipping:
-        wanted = max(wanted, params.slip_gain_m_per_s_per_n * (tension_n - params.tension_limit_n))
-    speed = _limit(wanted, state, params, dt)
+    if slipping:  # the clutch slips at once: no motor's acceleration limit holds it
+        slip = params.slip_gain_m_per_s_per_n * (tension_n - params.tension_limit_n)
+        speed = max(speed, min(slip, params.max_speed_m_per_s))
     if state.snagged:
         speed = 0.0
     if (speed < 0.0 and state.length_m <= params.min_length_m) or (
@@ -113,8 +113,8 @@ def step(state: WinchState, params, tension_n: float, dt: float) -> WinchState:
         speed = 0.0  # at an end of the drum (a line that starts beyond one stays as it is)
     length = state.length_m + speed * dt
     if state.action == "relative_length" and not state.runaway and not slipping:
-        target = state.target_length_m
-        if (speed > 0.0 and length >= target) or (speed < 0.0 and length <= target):
+        before, target = state.length_m, state.target_length_m
+        if before < target <= length or before > target >= length:  # crossed it this step
             length, speed = target, 0.0  # arrived: stop there (the ramp made it gentle)
     power = tension_n * speed
     eta = params.efficiency
