@@ -2,6 +2,7 @@
 its effect on mu at the paper's three pitches and on the pitch of the altitude maximum.
 
     PYTHONPATH=. python -m analysis.fidelity --out runs/fidelity [--only NAME ...]
+        [--recalibrate CHORD_M ...]
 
 One equilibrium per pitch of BETA_GRID_DEG at the paper's operating point (V_w = 10 m/s,
 l_t = 1000 m), one hypothesis after another; results appended to DIR/fidelity.csv as they come.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -23,6 +25,7 @@ import numpy as np
 from sitl.model.equilibrium import solve_equilibrium
 from sitl.model.params import VehicleParams
 
+from . import calibration
 from .paper import (
     ADMISSIBLE_BETA_RANGE_DEG,
     ALTITUDE_PEAK_BETA_DEG,
@@ -50,7 +53,26 @@ def hypotheses(base: VehicleParams) -> dict[str, VehicleParams]:
         "lift slope 2 pi": _with(base, "airfoil", lift_slope_per_rad=2.0 * math.pi),
         "profile drag c0 x 1.5": _with(base, "airfoil", drag_c0=1.5 * base.airfoil.drag_c0),
         "stall at 10 deg": _with(base, "airfoil", stall_angle_deg=10.0),
+        "profile drag c0 x 0.8": _with(base, "airfoil", drag_c0=0.8 * base.airfoil.drag_c0),
+        "profile drag c0 x 0.67": _with(base, "airfoil", drag_c0=0.67 * base.airfoil.drag_c0),
+        "lift slope 2 pi + c0 x 0.8": _with(base, "airfoil", lift_slope_per_rad=2.0 * math.pi,
+                                            drag_c0=0.8 * base.airfoil.drag_c0),
     }
+
+
+def recalibrated(params: VehicleParams, chords_m, executor) -> VehicleParams | None:
+    """The hypothesis with chord and pitch fitted again to the paper's mu (analysis.calibration:
+    per chord the pitch of least max |residual|, then the admissible blade that fits best), or
+    None if no blade of those chords flies."""
+    candidates = [c for c in calibration.frontier(params, executor, chords=tuple(chords_m),
+                                                  log=lambda text: print(text, flush=True))
+                  if c.admissible]
+    if not candidates:
+        return None
+    best = min(candidates, key=lambda c: c.max_abs_residual)
+    print(f"  recalibrated: chord {best.chord_m} m, theta_0 {best.pitch_deg} deg, max |mu "
+          f"residual| {best.max_abs_residual:.4f}", flush=True)
+    return calibration.candidate_params(params, best.chord_m, best.pitch_deg)
 
 
 def _peak(betas, heights) -> float:
@@ -106,6 +128,9 @@ def main(argv=None) -> int:
     parser.add_argument("--only", nargs="*", metavar="NAME", help="hypotheses to run")
     parser.add_argument("--beta", type=float, nargs="*", default=BETA_GRID_DEG, metavar="DEG",
                         help="pitch grid (must contain 4.5, 5 and 7)")
+    parser.add_argument("--recalibrate", type=float, nargs="+", metavar="CHORD_M",
+                        help="fit chord and pitch again under each hypothesis (over these "
+                             "chords, m) before measuring it; a row named '... recalibrated'")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -116,6 +141,13 @@ def main(argv=None) -> int:
         if args.only and name not in args.only:
             continue
         start = time.monotonic()
+        if args.recalibrate:
+            with ProcessPoolExecutor(1) as executor:
+                params = recalibrated(params, args.recalibrate, executor)
+            name += " recalibrated"
+            if params is None:
+                print(f"{name}: no blade of chords {args.recalibrate} m flies", flush=True)
+                continue
         r = measure(params, tuple(args.beta))
         r.update(hypothesis=name, qualifies=qualifies(r), qualifies_free_mu=qualifies(r, "mu_free"),
                  wall_s=round(time.monotonic() - start))

@@ -7,11 +7,11 @@ modes' names and their selection by the standard-modes protocol are in mode_prot
 to the shared station port 14550 and to 14540 + instance and to every station that sends
 HEARTBEATs (at most 8), at wall-clock rates (telemetry is for people and stations, whatever
 the simulation speed), each changeable by SET_MESSAGE_INTERVAL: HEARTBEAT and SYS_STATUS 1 Hz
-(the GEOFENCE bit healthy: no fence, none breached), ATTITUDE 50 Hz (the estimate; body rates
-are the gyro minus the EKF's bias), ATTITUDE_TARGET 10 Hz and at once on a new target (the
-active reference), GLOBAL_POSITION_INT, LOCAL_POSITION_NED, VFR_HUD and NAMED_VALUE_FLOAT
-(rotor speeds, tether tension, torques, regenerated power) 5 Hz, GPS_RAW_INT and
-EXTENDED_SYS_STATE 1 Hz;
+(the GEOFENCE bit healthy: no fence, none breached), the winch's WINCH_STATUS 5 Hz, ATTITUDE
+50 Hz (the estimate; body rates are the gyro minus the EKF's bias), ATTITUDE_TARGET 10 Hz and
+at once on a new target (the active reference), GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
+VFR_HUD and NAMED_VALUE_FLOAT (rotor speeds, tether tension, torques, regenerated power) 5 Hz,
+GPS_RAW_INT and EXTENDED_SYS_STATE 1 Hz;
 HOME_POSITION, AUTOPILOT_VERSION, AVAILABLE_MODES and CURRENT_MODE on request
 (REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES). Only messages for this system (or for all,
 0) are taken: vehicles sharing a station port are told apart by system id.
@@ -26,8 +26,12 @@ on a change) echoes the active target while altitude or position hold flies.
 COMMAND_LONG and COMMAND_INT: REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES,
 SET_MESSAGE_INTERVAL, DO_SET_MODE and DO_SET_STANDARD_MODE (a registered mode is ACCEPTED and
 selected, anything else DENIED), ARM/DISARM and PREFLIGHT_STORAGE (param1 = 1 saves the
-parameters when a file is configured) are acknowledged; other commands get
-MAV_RESULT_UNSUPPORTED. The parameter protocol (mavlink_io.parameters, the table in
+parameters when a file is configured) are acknowledged; DO_WINCH and INJECT_FAILURE are carried
+out by the SITL (sitl_commands.py: the winch's own COMMAND_ACK and WINCH_STATUS come back to
+the stations; INJECT_FAILURE is DENIED while SYS_FAILURE_EN is 0); other commands get
+MAV_RESULT_UNSUPPORTED. SYS_STATUS reports every sensor present and, as health, the flight
+controller's own checks of each (sensor_health.py: a stuck or silent sensor is unhealthy).
+The parameter protocol (mavlink_io.parameters, the table in
 parameters.py, the SITL's SIM_* relayed by sim_relay.py); an applied change is announced to
 every other station (PARAM_VALUE), as ArduPilot does; MISSION_REQUEST_LIST -> MISSION_COUNT 0;
 PING and TIMESYNC answered; FILE_TRANSFER_PROTOCOL refused with a NAK. A station silent for

@@ -156,6 +156,19 @@ signal = "chi_deg"
 stat = "max_abs"
 max = 5.0
 """,
+    "winch_reel_out": """
+[[actions]]
+t_s = 5
+winch_reel_m = 10
+winch_speed_m_s = 1.0
+
+[[checks]]
+name = "the line is paid out by 10 m"
+signal = "winch_length_m"
+stat = "final"
+min = 1009.99
+max = 1010.01
+""",
 }
 CUT_TIMELINES["smoke"] = CUT_TIMELINES["paper_pitch_step"]
 
@@ -453,6 +466,14 @@ def offline_run(folder: str) -> Callable[[Ran], None]:
     return check
 
 
+def winch_reel_out(ran: Ran) -> None:
+    """The README's winch run: controlled, the winch's figure, the energy in the summary."""
+    offline_run("runs/winch_reel_out")(ran)
+    assert_written(ran.path("runs/winch_reel_out"), "winch.png")
+    winch = summary(ran, "runs/winch_reel_out")["winch"]
+    assert winch["paid_out_m"] == pytest.approx(10.0) and winch["energy_j"] > 1e3, winch
+
+
 def interrupted_by_ctrl_c_after_a_station_spoke(ran: Ran) -> None:
     """The README: Ctrl-C ends the run (exit 130, summary and figures of what was flown, the
     rest `not reached`); the station's gain and pitch acted and were reported."""
@@ -572,6 +593,10 @@ COMMANDS: dict[str, Way] = {
         offline_run("runs/station_keeping")),
     "autogyro run scenarios/max_altitude_ramp.toml --offline": Way(
         offline_run("runs/max_altitude_ramp")),
+    "autogyro run scenarios/winch_reel_out.toml --offline": Way(
+        winch_reel_out, runs="autogyro run cut/winch_reel_out.toml --offline",
+        why=f"3600 s offline take 1.5 minutes; {CUT}: tests/test_winch_scenario.py flies "
+            "the winch offline and through the chain"),
     "autogyro run scenarios/wind_step.toml": Way(
         chain_run("runs/wind_step", "wind_step"), runs="autogyro run cut/wind_step.toml",
         why=f"600 s through the chain; {CUT}"),
