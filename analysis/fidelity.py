@@ -53,6 +53,7 @@ def hypotheses(base: VehicleParams) -> dict[str, VehicleParams]:
         "lift slope 2 pi": _with(base, "airfoil", lift_slope_per_rad=2.0 * math.pi),
         "profile drag c0 x 1.5": _with(base, "airfoil", drag_c0=1.5 * base.airfoil.drag_c0),
         "stall at 10 deg": _with(base, "airfoil", stall_angle_deg=10.0),
+        "Drees linear inflow": _with(base, "rotor", inflow_model="drees"),
         "profile drag c0 x 0.8": _with(base, "airfoil", drag_c0=0.8 * base.airfoil.drag_c0),
         "profile drag c0 x 0.67": _with(base, "airfoil", drag_c0=0.67 * base.airfoil.drag_c0),
         "lift slope 2 pi + c0 x 0.8": _with(base, "airfoil", lift_slope_per_rad=2.0 * math.pi,

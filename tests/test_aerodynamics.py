@@ -1,6 +1,7 @@
 """Blade-element aerodynamics: the polar, the inflow solution, and the signs of autorotation."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from sitl.model.packing import (
     R_THRUST,
     pack,
 )
+from sitl.model.params import VehicleParams
 from sitl.model.states import random_states, representative_state
 
 
@@ -75,7 +77,13 @@ def test_mirrored_element_sees_the_same_airfoil(p):
     assert fz > 0.0  # upflow through a turning blade lifts it
 
 
-def test_inflow_satisfies_glauert_momentum(model):
+@pytest.mark.parametrize("inflow_model", ["uniform", "drees"])
+def test_inflow_satisfies_glauert_momentum(model, inflow_model):
+    """The disc's mean induced velocity balances Glauert's momentum thrust, whatever its
+    distribution over the disc (Drees' linear terms average to zero)."""
+    if inflow_model != "uniform":
+        base = VehicleParams()
+        model = Model(replace(base, rotor=replace(base.rotor, inflow_model=inflow_model)))
     x = representative_state()
     out = model.evaluate(x, np.zeros(4), model.default_wind)[1]
     rho_area = 1.225 * math.pi * 3.048**2
@@ -132,16 +140,19 @@ def test_one_pass_inflow_equals_the_fully_converged_one(model, rng):
         for rotor in range(4):
             w0y, w0z, ct, sigma, k_elem, s, v_par, v_perp, p = _inflow_problem(model, x, rotor)
             seed = seed_inflow(x[layout.N_Q + layout.PSI[rotor]], v_par, v_perp, 4, p)
-            results = []
-            for taylor_step in (0.01, 1e-12):
-                sums, elem_f = np.empty((4, 12)), np.empty((4, 10, 6))
-                v, passes = solve_inflow(w0y, w0z, ct, sigma, k_elem, np.ones(len(s)), s, 4,
-                                         seed, v_par, v_perp, p, sums, elem_f, taylor_step)
-                results.append((v, passes, sums[:, :4].copy()))
-            (v1, passes1, loads1), (v2, passes2, loads2) = results
-            assert passes2 > passes1 >= 1
-            assert v1 == pytest.approx(v2, abs=1e-8)
-            assert np.abs(loads1 - loads2).max() <= 1e-7 * np.abs(loads2).max()
+            # uniform inflow, and a Drees-like one (each element its own share of v_i)
+            for inflow_w in (np.ones((4, len(s))), 1.0 + 0.4 * rng.uniform(-1, 1, (4, len(s)))):
+                results = []
+                for taylor_step in (0.01, 1e-12):
+                    sums, elem_f = np.empty((4, 12)), np.empty((4, 10, 6))
+                    v, passes = solve_inflow(w0y, w0z, ct, inflow_w, sigma, k_elem,
+                                             np.ones(len(s)), s, 4, seed, v_par, v_perp, p,
+                                             sums, elem_f, taylor_step)
+                    results.append((v, passes, sums[:, :4].copy()))
+                (v1, passes1, loads1), (v2, passes2, loads2) = results
+                assert passes2 > passes1 >= 1
+                assert v1 == pytest.approx(v2, abs=1e-8)
+                assert np.abs(loads1 - loads2).max() <= 1e-7 * np.abs(loads2).max()
 
 
 def _held_frame_model(params):

@@ -9,6 +9,12 @@ alpha = phi + theta_0. Lift is normal to w, drag along it.
 Inflow [assumed]: one uniform induced velocity v_i per rotor along -z2, from Glauert's
 T = 2 rho A v_i sqrt(V_par^2 + (V_perp - v_i)^2) solved together with the element thrust by
 safeguarded Newton, seeded from the state alone so the result is a pure function of the state.
+Option (`inflow_model = "drees"`, docs/fidelity.md): Drees' linear inflow, v_i times
+1 + k_x (r/R) cos psi_w + k_y (r/R) sin psi_w at each element (psi_w the blade's azimuth from
+downstream, in its sense of rotation), k_x = 4/3 (1 - cos chi - 1.8 mu^2) / sin chi, k_y = -2 mu,
+chi the wake skew angle atan2(mu, |lambda|) with lambda the net inflow ratio (see
+drees_coefficients), evaluated at the seed inflow so the weights too are a function of the state;
+v_i stays the disc's mean (the linear terms average to zero), balanced by Glauert's relation.
 
 Wind [paper: uniform]: `wind` is the mean wind at the reference height (3,), or that mean and a
 gust (6,). Under a wind profile the mean is scaled by the profile's factor at the hub (for the
@@ -34,6 +40,7 @@ from .packing import (
     P_CN_MAX,
     P_DRAG_AREA,
     P_HUB_RADIUS,
+    P_INFLOW_MODEL,
     P_LIFT_SLOPE,
     P_PITCH,
     P_RHO,
@@ -182,9 +189,13 @@ def element_load(wy, wz, sigma, k_elem, lift_w, p):
 
 
 @njit(cache=True)
-def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s, n_blades, p, sums,
-                  elem_f):
+def _element_pass(v, w0y, w0z, cos_theta, inflow_w, sigma, k_elem, lift_w, elem_s, n_blades,
+                  p, sums, elem_f):
     """Loads at inflow v and their first two derivatives in v.
+
+    inflow_w[n, e]: the element's share of v (1 everywhere for uniform inflow); the stored
+    derivatives in w_z are weighted by it (once for the first, twice for the second), so that
+    a step dv moves every element's w_z by -dv cos_theta inflow_w (see _shift_loads).
 
     Returns (T, dT/dv, d2T/dv2) of the thrust along z2. Fills sums[n, 0:12]: for each of
     (sum F_y, sum F_z, sum s F_y, sum s F_z) its value, then its first, then its second
@@ -200,10 +211,12 @@ def _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s, n_blade
         acc = sums[n]
         acc[:] = 0.0
         for e in range(n_el):
-            f = element_load(w0y[n, e], w0z[n, e] - v * ct, sigma, k_elem[e], lift_w[e], p)
+            g = inflow_w[n, e]
+            f = element_load(w0y[n, e], w0z[n, e] - v * ct * g, sigma, k_elem[e], lift_w[e], p)
             s = elem_s[e]
             for order in range(3):
-                fy, fz = f[2 * order], f[2 * order + 1]
+                weight = 1.0 if order == 0 else (g if order == 1 else g * g)
+                fy, fz = weight * f[2 * order], weight * f[2 * order + 1]
                 if keep:
                     elem_f[n, e, 2 * order] = fy
                     elem_f[n, e, 2 * order + 1] = fz
@@ -269,6 +282,19 @@ def seed_inflow(omega, v_par, v_perp, n_blades, p):
 
 
 @njit(cache=True)
+def drees_coefficients(v_par, v_perp, v, tip_speed):
+    """(k_x, k_y) of Drees' linear inflow at induced velocity v: k_x = 4/3 (1 - cos chi -
+    1.8 mu^2) / sin chi, k_y = -2 mu, with the wake skew angle chi = atan2(mu, |lambda|),
+    lambda = (v - V_perp) / (Omega R) the net inflow ratio. Drees fitted helicopters, whose
+    net flow goes down through the disc; an autorotating rotor's goes up, and its wake skews
+    from the disc's normal on the wake's side: |lambda| measures the skew from that side, so
+    chi stays in [0, 90] deg and k_x finite (0 at mu = 0). Needs mu > 0."""
+    mu = v_par / tip_speed
+    chi = math.atan2(mu, abs(v - v_perp) / tip_speed)
+    return 4.0 / 3.0 * (1.0 - math.cos(chi) - 1.8 * mu * mu) / math.sin(chi), -2.0 * mu
+
+
+@njit(cache=True)
 def _shift_loads(dv, cos_theta, n_blades, sums, elem_f):
     """Carries the last pass's loads to v + dv by their second-order Taylor series."""
     for n in range(n_blades):
@@ -282,9 +308,8 @@ def _shift_loads(dv, cos_theta, n_blades, sums, elem_f):
 
 
 @njit(cache=True)
-def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s, n_blades, v_seed, v_par,
-                 v_perp,
-                 p, sums, elem_f, taylor_step):
+def solve_inflow(w0y, w0z, cos_theta, inflow_w, sigma, k_elem, lift_w, elem_s, n_blades, v_seed,
+                 v_par, v_perp, p, sums, elem_f, taylor_step):
     """Uniform induced velocity v_i (m/s) and the number of element passes it took.
 
     g(v) = T_elements(v) - T_momentum(v) decreases through its root. A pass gives the element
@@ -300,9 +325,8 @@ def solve_inflow(w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s, n_blades, v
     lo, hi = -math.inf, math.inf
     v = v_seed
     for it in range(1, INFLOW_MAX_PASSES + 1):
-        t, dt, d2t = _element_pass(v, w0y, w0z, cos_theta, sigma, k_elem, lift_w, elem_s,
-                                   n_blades, p,
-                                   sums, elem_f)
+        t, dt, d2t = _element_pass(v, w0y, w0z, cos_theta, inflow_w, sigma, k_elem, lift_w,
+                                   elem_s, n_blades, p, sums, elem_f)
         if rho_area == 0.0:
             return 0.0, it
         g = t - _momentum_thrust(v, v_par, v_perp, rho_area)[0]
@@ -392,6 +416,13 @@ def rotor_aero(i, z_c, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, 
     v_par = math.sqrt(dot(in_plane, in_plane))
 
     k_elem = 0.5 * p[P_RHO] * p[P_CHORD] * elem_ds
+    v_seed = seed_inflow(qd[kp], v_par, v_perp, n_blades, p)
+    inflow_w = np.ones((n_blades, n_el))
+    drees = p[P_INFLOW_MODEL] != 0.0 and v_par > 0.0 and abs(qd[kp]) > 1e-9
+    if drees:
+        k_x, k_y = drees_coefficients(v_par, v_perp, v_seed, abs(qd[kp]) * p[P_TIP_RADIUS])
+        downstream = scale(in_plane, 1.0 / v_par)  # where the air goes past the hub
+        spin_axis = scale(z2, 1.0 if qd[kp] > 0.0 else -1.0)
     w0y = np.empty((n_blades, n_el))
     w0z = np.empty((n_blades, n_el))
     cos_theta = np.empty(n_blades)
@@ -411,11 +442,16 @@ def rotor_aero(i, z_c, qd, wind, c_f, gax, w_f, axes, p, hub_pos, spin, elem_s, 
         if profiled:
             _add_shear(w0y[n], w0z[n], mean_wind, f_hub, z_c + rho1[2] + r_h * e_a[2], e_b,
                        y_a, z_b, elem_s, p)
+        if drees:
+            cos_psi = dot(e_a, downstream)
+            sin_psi = dot(cross(downstream, e_a), spin_axis)
+            for e in range(n_el):
+                radius = (r_h + elem_s[e]) / p[P_TIP_RADIUS]
+                inflow_w[n, e] = 1.0 + radius * (k_x * cos_psi + k_y * sin_psi)
 
     sums = np.empty((n_blades, 12))
     elem_f = np.empty((n_blades, elem_force.shape[1], 6))
-    v_seed = seed_inflow(qd[kp], v_par, v_perp, n_blades, p)
-    v_i, passes = solve_inflow(w0y, w0z, cos_theta, sigma, k_elem,
+    v_i, passes = solve_inflow(w0y, w0z, cos_theta, inflow_w, sigma, k_elem,
                                tip_loss_weights(elem_s, p), elem_s, n_blades, v_seed,
                                v_par, v_perp, p, sums, elem_f, INFLOW_TAYLOR_STEP_M_S)
     out[OUT_INFLOW_PASSES] += abs(passes)

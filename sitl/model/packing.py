@@ -20,7 +20,7 @@ from .params import WIND_PROFILES, VehicleParams
  P_RHO, P_G, P_LIFT_SLOPE, P_CD0, P_CD1, P_CD2, P_STALL, P_STALL_WIDTH, P_CN_MAX,
  P_TETHER_LENGTH, P_TETHER_WEIGHT, P_TETHER_EA, P_AERO_ON, P_TETHER_ON,
  P_WIND_PROFILE, P_WIND_REF_HEIGHT, P_WIND_SHEAR, P_WIND_Z0, P_DRAG_AREA, P_TIP_LOSS,
- N_P) = range(28)
+ P_INFLOW_MODEL, N_P) = range(29)
 
 
 class WindProfile(IntEnum):
@@ -143,6 +143,7 @@ def pack(params: VehicleParams, *, aero: bool = True, tether: bool = True,
     p[P_WIND_Z0] = e.wind_roughness_length_m
     p[P_DRAG_AREA] = a.parasite_drag_area_m2
     p[P_TIP_LOSS] = r.tip_loss_factor
+    p[P_INFLOW_MODEL] = choice_code(r, "inflow_model")
     hubs = hub_positions(a.hub_spacing_m, a.hub_height_m)
     elem_s, elem_ds = blade_elements(a.hub_radius_m, r.tip_radius_m, r.elements_per_blade)
     if r.root_cutout_fraction > 0.0:

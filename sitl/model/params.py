@@ -36,6 +36,9 @@ def choice(default: str, choices: tuple[str, ...], source: str, doc: str):
                                             "doc": doc})
 
 
+INFLOW_MODELS = ("uniform", "drees")
+
+
 @dataclass(frozen=True)
 class AirframeParams:
     """The rigid frame and the four hubs (docs/model.md §2)."""
@@ -77,6 +80,9 @@ class RotorParams:
     root_cutout_fraction: float = parameter(0.0, "-", 0.0, 0.6, "assumed",
                                             "radius / R inside which the blade has no "
                                             "aerodynamic section (0: none)")
+    inflow_model: str = choice("uniform", INFLOW_MODELS, "paper",
+                               "induced velocity over the disc: uniform (the paper's) or drees "
+                               "(Drees' linear inflow: first harmonics in r cos psi, r sin psi)")
 
 
 @dataclass(frozen=True)
