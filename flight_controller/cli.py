@@ -174,6 +174,9 @@ def main(argv=None) -> int:
     stats = {"sim_time_s": fc.sim_time_s, "control_updates": len(periods) + 1,
              "euler_deg": np.degrees(fc.ekf.euler).tolist() if fc.ekf.initialised else None,
              "reference_deg": np.degrees(fc.autopilot.reference_rad).tolist(),
+             "mode": fc.autopilot.mode.name,
+             "altitude_target_m": _number_or_none(fc.autopilot.altitude_target_m),
+             "lateral_target_m": _number_or_none(fc.autopilot.lateral_target_m),
              "parameters": {name: fc.face.params.get(name)
                             for name in fc.face.params.own_names},
              "sim_parameters": {name: value if math.isfinite(value) else None
@@ -201,6 +204,10 @@ def main(argv=None) -> int:
     except BrokenPipeError:
         pass
     return 0
+
+
+def _number_or_none(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
 
 
 if __name__ == "__main__":

@@ -34,6 +34,8 @@ controller's own checks of each (sensor_health.py: a stuck or silent sensor is u
 The parameter protocol (mavlink_io.parameters, the table in
 parameters.py, the SITL's SIM_* relayed by sim_relay.py); an applied change is announced to
 every other station (PARAM_VALUE), as ArduPilot does; MISSION_REQUEST_LIST -> MISSION_COUNT 0;
+a guided "fly to" (MISSION_ITEM(_INT) with current = 2, MAVProxy's `guided`) and
+MAV_CMD_DO_REPOSITION set the altitude target from their altitude (the point is the tether's);
 PING and TIMESYNC answered; FILE_TRANSFER_PROTOCOL refused with a NAK. A station silent for
 GCS_TIMEOUT_S is reported lost (the reference is held) and regained when heard again.
 """
@@ -272,6 +274,8 @@ class GroundStationFace:
             self._ftp_nak(msg, address)
         elif kind.startswith("PARAM_"):
             self._parameter(msg, address)
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM") and msg.current == 2:
+            self._guided_waypoint(msg, address)
         elif kind == "MISSION_REQUEST_LIST" and self._for_us(msg):
             self.link.send(mav.mission_count_encode(msg.get_srcSystem(), msg.get_srcComponent(),
                                                     0, getattr(msg, "mission_type", 0)), address)
@@ -363,6 +367,33 @@ class GroundStationFace:
         else:
             self.fly_position(math.nan if altitude is None else altitude, lateral)
 
+    def _guided_waypoint(self, msg, address) -> None:
+        """ArduPilot's guided "fly to" (a MISSION_ITEM with current = 2, MAVProxy's `guided LAT
+        LON ALT`): its altitude becomes the altitude target, answered by MISSION_ACK."""
+        if not self._for_us(msg):
+            return
+        ok = msg.command == mavlink.MAV_CMD_NAV_WAYPOINT and self._guided_altitude(
+            msg.z, msg.frame, "guided") == mavlink.MAV_RESULT_ACCEPTED
+        result = mavlink.MAV_MISSION_ACCEPTED if ok else mavlink.MAV_MISSION_ERROR
+        self.link.send(self.link.mav.mission_ack_encode(msg.get_srcSystem(),
+                                                        msg.get_srcComponent(), result,
+                                                        getattr(msg, "mission_type", 0)),
+                       address)
+
+    def _guided_altitude(self, altitude: float, frame: int, what: str) -> int:
+        """A guided target's altitude flown by altitude hold; where it is does not move a
+        tethered vehicle (said once)."""
+        try:
+            altitude_m = targets.altitude_from_change_altitude(altitude, frame, self.home[2],
+                                                               what)
+        except targets.TargetRefused as err:
+            self.statustext(str(err))
+            return mavlink.MAV_RESULT_DENIED
+        self.fc.warn(f"a {what} target: only its altitude is flown",
+                     f"FC: {what}: only the altitude is flown")
+        self.fly_altitude(altitude_m)
+        return mavlink.MAV_RESULT_ACCEPTED
+
     def _change_altitude(self, msg) -> int:
         try:
             altitude = targets.altitude_from_change_altitude(msg.param1, msg.param2,
@@ -450,6 +481,10 @@ class GroundStationFace:
             result = self._select_mode(mode_protocol.mode_for_standard(msg.param1))
         elif msg.command == mavlink.MAV_CMD_DO_CHANGE_ALTITUDE:
             result = self._change_altitude(msg)
+        elif msg.command == mavlink.MAV_CMD_DO_REPOSITION:
+            frame = getattr(msg, "frame", mavlink.MAV_FRAME_GLOBAL)  # COMMAND_LONG: AMSL
+            result = self._guided_altitude(msg.param7 if msg.get_type() == "COMMAND_LONG"
+                                           else msg.z, frame, "reposition")
         elif msg.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
             self.fc.armed = msg.param1 >= 0.5
             result = mavlink.MAV_RESULT_ACCEPTED

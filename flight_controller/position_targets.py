@@ -67,16 +67,18 @@ def sets_more_than_flown(msg) -> bool:
     return (msg.type_mask | Z_IGNORE | Y_IGNORE) & Z_ONLY != Z_ONLY | Y_IGNORE
 
 
-def altitude_from_change_altitude(param1: float, param2: float, home_alt_m: float) -> float:
-    """The altitude above the anchor MAV_CMD_DO_CHANGE_ALTITUDE asks for; raises TargetRefused."""
+def altitude_from_change_altitude(param1: float, param2: float, home_alt_m: float,
+                                  what: str = "change altitude") -> float:
+    """The altitude above the anchor MAV_CMD_DO_CHANGE_ALTITUDE (or, `what` says, another
+    command with an altitude and its frame) asks for; raises TargetRefused."""
     if not (math.isfinite(param1) and math.isfinite(param2)):
-        raise TargetRefused("FC: change altitude: not a number")
+        raise TargetRefused(f"FC: {what}: not a number")
     frame = int(param2)
     if frame in ABOVE_HOME:
         return float(param1)
     if frame in ABOVE_SEA_LEVEL:
         return float(param1) - home_alt_m
-    raise TargetRefused(f"FC: change altitude: frame {frame} refused")
+    raise TargetRefused(f"FC: {what}: frame {frame} refused")
 
 
 def position_target_message(mav, boot_ms: int, altitude_m: float,

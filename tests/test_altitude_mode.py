@@ -182,6 +182,34 @@ def test_do_change_altitude_and_do_set_mode(face):
     assert fc.autopilot.mode is ALTITUDE and math.isnan(fc.autopilot.altitude_target_m)
 
 
+def test_guided_waypoint_and_reposition_set_the_altitude_target(face):
+    """ArduPilot's guided "fly to" (MISSION_ITEM_INT, current = 2) and DO_REPOSITION: their
+    altitude is flown, the point is the tether's; a terrain frame is refused."""
+    fc, sent = face
+    mav, address = fc.face.link.mav, ("127.0.0.1", 1)
+    relative = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    item = mav.mission_item_int_encode(1, 1, 0, relative, mavlink.MAV_CMD_NAV_WAYPOINT, 2, 0,
+                                       0, 0, 0, 0, 286034000, -812001000, 915.0)
+    fc.face.handle(_decoded(item), address)
+    ack = next(m for m in reversed(sent) if getattr(m, "get_type", lambda: "")() ==
+               "MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED
+    assert fc.autopilot.mode is ALTITUDE and fc.autopilot.altitude_target_m == 915.0
+    assert any("only the altitude is flown" in t for t in sent if isinstance(t, str))
+    reposition = mav.command_int_encode(1, 1, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                        mavlink.MAV_CMD_DO_REPOSITION, 0, 0, -1, 1, 0, 0,
+                                        286034000, -812001000, 905.0)
+    fc.face.handle(_decoded(reposition), address)
+    assert fc.autopilot.altitude_target_m == 905.0
+    terrain = mav.mission_item_int_encode(1, 1, 0, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                                          mavlink.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0, 0, 0,
+                                          800.0)
+    fc.face.handle(_decoded(terrain), address)
+    ack = next(m for m in reversed(sent) if getattr(m, "get_type", lambda: "")() ==
+               "MISSION_ACK")
+    assert ack.type == mavlink.MAV_MISSION_ERROR and fc.autopilot.altitude_target_m == 905.0
+
+
 # --- station keeping (position hold) ----------------------------------------------------------
 def test_a_z_and_y_position_target_selects_position_hold_and_is_echoed(face):
     fc, sent = face
