@@ -170,8 +170,8 @@ def main(argv=None) -> int:
         fc.run()
     finally:
         fc.close()
-    periods = np.array(fc.control_periods)
-    stats = {"sim_time_s": fc.sim_time_s, "control_updates": len(periods) + 1,
+    periods = fc.control_periods
+    stats = {"sim_time_s": fc.sim_time_s, "control_updates": periods.count + 1,
              "euler_deg": np.degrees(fc.ekf.euler).tolist() if fc.ekf.initialised else None,
              "reference_deg": np.degrees(fc.autopilot.reference_rad).tolist(),
              "mode": fc.autopilot.mode.name,
@@ -182,9 +182,9 @@ def main(argv=None) -> int:
              "sim_parameters": {name: value if math.isfinite(value) else None
                                 for name, value in fc.relay.values.items()},
              "warnings": fc.warnings,
-             "control_period_p99_ms": float(np.percentile(periods, 99) * 1e3)
-             if periods.size else None,
-             "control_period_mean_ms": float(periods.mean() * 1e3) if periods.size else None,
+             "control_period_p99_ms": periods.summary_ms()["p99_ms"],
+             "control_period_mean_ms": periods.summary_ms()["mean_ms"],
+             "control_period_ms": periods.summary_ms(),  # from a fixed-size histogram
              "control_periods_sim_ms": {f"{us / 1e3:g}": n for us, n in
                                         sorted(fc.control_sim_periods.items())},
              "station_bad_frames": fc.face.link.counters.bad_frames,

@@ -37,6 +37,7 @@ import numpy as np
 from mavlink_io import conventions
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
 from mavlink_io.hil import encode_controls
+from mavlink_io.histogram import LatencyHistogram
 from mavlink_io.identity import (
     FC_COMPONENT_ID,
     GCS_PORTS,
@@ -135,7 +136,7 @@ class FlightController:
         self.reply = None
         self.next_control_usec = 0
         self.last_gps = None
-        self.control_periods: list[float] = []  # wall-clock seconds between control updates
+        self.control_periods = LatencyHistogram()  # wall-clock s between control updates
         self._last_control_wall: float | None = None
         self.control_sim_periods: dict[int, int] = {}  # simulated us between updates: count
         self._last_control_usec: int | None = None
@@ -389,7 +390,7 @@ class FlightController:
     def _control(self) -> None:
         now = time.monotonic()
         if self._last_control_wall is not None:
-            self.control_periods.append(now - self._last_control_wall)
+            self.control_periods.add(now - self._last_control_wall)
             period = self.time_usec - self._last_control_usec
             self.control_sim_periods[period] = self.control_sim_periods.get(period, 0) + 1
         self._last_control_wall = now

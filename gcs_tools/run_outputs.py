@@ -82,6 +82,9 @@ def _chain_figures(result: ChainResult, series: dict, estimate: dict) -> dict:
                "bad_frames": sitl.get("bad_frames"), "station_resends": result.station_resends,
                "control_period_p99_ms": fc.get("control_period_p99_ms"),
                "statustexts": result.statustexts[-20:],
+               "pacing": {"lag_ms": sitl.get("lag_ms"), "overruns": sitl.get("overruns"),
+                          "overrun_rate": sitl.get("overrun_rate"),
+                          "catch_up": sitl.get("catch_up")},  # real-time runs: how it did
                "winch_energy_j": sitl.get("winch_energy_j"),  # the SITL's, every 4 ms step
                "winch_electrical_energy_j": sitl.get("winch_electrical_energy_j"),
                "injected_failures": sitl.get("injected_failures"),

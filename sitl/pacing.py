@@ -2,9 +2,10 @@
 
 Targets are absolute, so a late step is followed by early ones until the schedule is met again
 (no accumulated drift); lateness beyond one step counts as an overrun, and the worst lag is
-kept. The wait is slept to the end: sleep() overshoots by some tens of microseconds, which the
-next target absorbs, and spinning the last part away (as an earlier version did) cost an
-eighth of a core at --speed 1. speed = None means "as fast as possible" (no waiting at all).
+kept, with every lag in a fixed-size histogram (percentiles for a day-long run without keeping
+each value). The wait is slept to the end: sleep() overshoots by some tens of microseconds,
+which the next target absorbs, and spinning the last part away (as an earlier version did)
+cost an eighth of a core at --speed 1. speed = None means "as fast as possible" (no waiting at all).
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+
+from mavlink_io.histogram import LatencyHistogram
 
 
 @dataclass
@@ -22,6 +25,7 @@ class Pacer:
     overruns: int = 0
     max_lag_s: float = 0.0
     max_gap_s: float = 0.0  # largest |simulated - wall x speed| seen at a step, s of sim time
+    lags: LatencyHistogram = field(default_factory=LatencyHistogram)  # every wait's lag, s
     _wall0: float | None = field(default=None, repr=False)
     _sim0: float = 0.0
 
@@ -51,6 +55,7 @@ class Pacer:
         if lag > step_s / self.speed:
             self.overruns += 1
         self.max_lag_s = max(self.max_lag_s, lag)
+        self.lags.add(lag)
         gap = abs((sim_t - self._sim0) - (now - self._wall0) * self.speed)
         self.max_gap_s = max(self.max_gap_s, gap)
         return lag

@@ -80,6 +80,8 @@ from .truth_stream import TruthStream
 
 PACE_SLICE_S = 0.02  # paced runs wait once per this much simulated time, not at every step
 WINCH_STATUS_HZ = 5.0  # simulated time, on the HIL link (the flight controller relays it)
+CATCH_UP = ("absolute schedule: after a late slice the next ones run at once until the "
+            "simulation is due again; no simulated time is skipped")
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,10 @@ class SitlStats:
     overruns: int = 0
     max_lag_s: float = 0.0
     max_gap_s: float = 0.0
+    paced_waits: int = 0  # pacing points (one per PACE_SLICE_S of simulated time when paced)
+    overrun_rate: float = 0.0  # overruns per paced wait
+    lag_ms: dict = field(default_factory=dict)  # pacing lag: count, mean, p50, p99, max
+    catch_up: str = CATCH_UP
     bad_frames: int = 0
     foreign_frames: int = 0  # HIL frames from another address while in lockstep, ignored
     rejected_param_sets: int = 0
@@ -336,6 +342,12 @@ class Sitl:
         s.overruns = sum(p.overruns for p in pacers)
         s.max_lag_s = max(p.max_lag_s for p in pacers)
         s.max_gap_s = max(p.max_gap_s for p in pacers)
+        lags = pacers[0].lags
+        for pacer in pacers[1:]:
+            lags.merge(pacer.lags)
+        s.paced_waits = lags.count
+        s.overrun_rate = s.overruns / lags.count if lags.count else 0.0
+        s.lag_ms = lags.summary_ms()
         s.bad_frames = self.hil.counters.bad_frames + self.truth_link.counters.bad_frames
         s.rejected_param_sets = self.stream.rejected_param_sets
         s.final_state = self.x.tolist()
@@ -550,10 +562,15 @@ def install_signal_handlers(sitl: Sitl) -> None:
     signal.signal(signal.SIGTERM, sitl.stop)
 
 
+def _ms(value) -> str:
+    return "-" if value is None else f"{value:.2f} ms"
+
+
 def report(stats: SitlStats, stream=sys.stderr) -> None:
     print(f"autogyro-sitl: {stats.sim_time_s:.2f} s simulated in {stats.wall_time_s:.2f} s "
           f"({stats.real_time_factor:.1f}x; {stats.lockstep_real_time_factor:.1f}x in lockstep), "
           f"{stats.lockstep_steps} lockstep steps, "
           f"{stats.resends} resends, {stats.lockstep_losses} lockstep losses, "
-          f"{stats.overruns} overruns, max lag {stats.max_lag_s * 1000:.2f} ms"
+          f"{stats.overruns} overruns, lag p99 {_ms(stats.lag_ms.get('p99_ms'))}, "
+          f"max lag {stats.max_lag_s * 1000:.2f} ms"
           + (f", DIVERGED: {stats.diverged}" if stats.diverged else ""), file=stream)
