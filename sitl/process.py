@@ -221,10 +221,12 @@ class Sitl:
     def _follow_tether(self, faults, t: float) -> None:
         """The catenary of the coming step: the winch's length, or none once the tether broke
         (for good)."""
-        if self.tether_attached and vehicle_faults.tether_broken(faults, t):
+        if self.tether_attached and faults and vehicle_faults.tether_broken(faults, t):
             self.tether_attached = False
             self.stats.tether_broke_at_s = t
-        self.model = self.model.with_tether(self.winch.length_m, self.tether_attached)
+            self.model = self.model.with_tether(self.winch.length_m, False)
+        elif self.winch.length_m != self.model.tether_length_m:  # the winch moved the line
+            self.model = self.model.with_tether(self.winch.length_m, self.tether_attached)
 
     def _home(self):
         g = self.suite.params.gps

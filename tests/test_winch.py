@@ -4,7 +4,6 @@ MoorPy and against its own stored energy (winch work + vehicle work = change of 
 potential)."""
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -79,17 +78,17 @@ def test_energy_is_the_integral_of_tension_times_speed_and_the_generator_loses_a
 
 def test_snag_holds_the_length_and_runaway_pays_out_whatever_is_commanded():
     s = winch.command(winch.initial(1000.0), P, "rate", rate_m_s=1.0)
-    snagged = replace(s, snagged=True)
+    snagged = s._replace(snagged=True)
     assert run(snagged, 5.0).length_m == 1000.0
-    runaway = replace(winch.command(s, P, "lock"), runaway=True)
+    runaway = winch.command(s, P, "lock")._replace(runaway=True)
     assert run(runaway, 10.0).speed_m_s == P.max_speed_m_per_s
 
 
 def test_after_a_runaway_the_length_control_reels_back_without_a_jump():
     s = winch.command(winch.initial(1000.0), P, "relative_length", length_m=5.0, rate_m_s=1.0)
-    s = run(replace(s, runaway=True), 10.0)  # well past the target: 1000 + 16 m
+    s = run(s._replace(runaway=True), 10.0)  # well past the target: 1000 + 16 m
     before = s.length_m
-    s = winch.step(replace(s, runaway=False), P, 300.0, DT)
+    s = winch.step(s._replace(runaway=False), P, 300.0, DT)
     assert abs(s.length_m - before) <= P.max_speed_m_per_s * DT  # no jump to the target
     s = run(s, 60.0)
     assert s.length_m == 1005.0 and s.speed_m_s == 0.0

@@ -21,15 +21,17 @@ taken when motoring. (docs/winch.md)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 from .packing import OUT_TETHER_H, OUT_TETHER_V
 
 ACTIONS = ("relaxed", "relative_length", "rate", "lock")  # MAVLink WINCH_ACTIONS 0..3, in order
 
 
-@dataclass(frozen=True)
-class WinchState:
+class WinchState(NamedTuple):
+    """The winch after a step (immutable: a NamedTuple, built every physics step, is three
+    times cheaper than a frozen dataclass)."""
+
     length_m: float  # unstretched tether length l_t
     speed_m_s: float = 0.0  # dl_t/dt, positive paying out
     action: str = "lock"
@@ -68,13 +70,13 @@ def command(state: WinchState, params, action: str, length_m: float = 0.0,
             raise ValueError(f"winch target length {target:.1f} m is out of range "
                              f"[{params.min_length_m:g}, {params.max_length_m:g}] m")
         speed = abs(rate_m_s) if math.isfinite(rate_m_s) and rate_m_s != 0.0 else top
-        return replace(state, action=action, target_length_m=target, rate_m_s=min(speed, top))
+        return state._replace(action=action, target_length_m=target, rate_m_s=min(speed, top))
     if action == "rate":
         if not math.isfinite(rate_m_s):
             raise ValueError(f"winch rate {rate_m_s!r} m/s: expected a finite number")
-        return replace(state, action=action, rate_m_s=max(-top, min(top, rate_m_s)),
+        return state._replace(action=action, rate_m_s=max(-top, min(top, rate_m_s)),
                        target_length_m=math.nan)
-    return replace(state, action=action, rate_m_s=0.0, target_length_m=math.nan)
+    return state._replace(action=action, rate_m_s=0.0, target_length_m=math.nan)
 
 
 def _wanted_speed(state: WinchState, params, tension_n: float) -> float:
@@ -119,9 +121,9 @@ def step(state: WinchState, params, tension_n: float, dt: float) -> WinchState:
     power = tension_n * speed
     eta = params.efficiency
     electrical = power * eta if power >= 0.0 else power / eta
-    return replace(state, length_m=length, speed_m_s=speed, tension_n=tension_n,
-                   slipping=slipping, energy_j=state.energy_j + power * dt,
-                   electrical_energy_j=state.electrical_energy_j + electrical * dt)
+    return WinchState(length, speed, state.action, state.target_length_m, state.rate_m_s,
+                      state.energy_j + power * dt, state.electrical_energy_j + electrical * dt,
+                      tension_n, slipping, state.snagged, state.runaway)
 
 
 def drum_tension(horizontal_n: float, vertical_n: float, length_m: float,
@@ -135,7 +137,8 @@ def advance(state: WinchState, params, outputs, weight_n_per_m: float, attached:
             dt: float, snagged: bool = False, runaway: bool = False) -> WinchState:
     """The winch after one physics step whose model outputs (packing.OUT_*) are `outputs`;
     the tension at the drum is the catenary's at the anchor (none once the tether broke)."""
-    state = replace(state, snagged=snagged, runaway=runaway)
+    if (snagged, runaway) != (state.snagged, state.runaway):
+        state = state._replace(snagged=snagged, runaway=runaway)
     tension = drum_tension(outputs[OUT_TETHER_H], outputs[OUT_TETHER_V], state.length_m,
                            weight_n_per_m) if attached else 0.0
     return step(state, params, tension, dt)
