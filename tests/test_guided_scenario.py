@@ -43,3 +43,32 @@ def test_through_the_chain_passes_and_flies_altitude_hold(chain_summary):
     assert np.nanmax(target) == pytest.approx(896.5, abs=1e-3)
     assert any("mode ALTITUDE" in t for t in summary["chain"]["statustexts"])
     assert not [e for e in summary["station_events"] if e["what"].startswith("mode")]  # ours
+
+
+POSITION = ROOT / "tests" / "scenarios" / "position_short.toml"
+
+
+@pytest.fixture(scope="module")
+def position_chain(tmp_path_factory):
+    out = tmp_path_factory.mktemp("position_chain")
+    done = autogyro("run", str(POSITION), "--out", str(out), timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return json.loads((out / "summary.json").read_text()), out
+
+
+def test_station_keeping_offline_passes():
+    scenario = load_scenario(POSITION, SIGNALS)
+    run = run_offline(scenario)
+    results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
+               for c in scenario.checks]
+    assert all(r["passed"] for r in results), results
+
+
+def test_station_keeping_through_the_chain_passes(position_chain):
+    """The scripted station selects position hold (DO_SET_MODE) and sends the y-only target;
+    the flight controller flies it on its EKF's GPS-aided position."""
+    summary, out = position_chain
+    assert summary["passed"] and summary["failure"] is None, summary["checks"]
+    assert any("mode POSITION" in t for t in summary["chain"]["statustexts"])
+    y = np.load(out / "timeseries.npz")["y_c_m"]
+    assert np.nanmax(y) < 20.0  # no overshoot past the target by more than a third
