@@ -124,7 +124,7 @@ def starting_parameters(scenario: Scenario) -> dict[str, float]:
     env = scenario.params.environment
     return {**_gains(scenario), "SIM_WIND_SPD": env.wind_speed_m_per_s,
             "SIM_WIND_DIR": wind_from_direction_deg(env.wind_direction_deg),
-            "SIM_WIND_SHEAR": env.wind_shear_exponent}
+            "SIM_WIND_SHEAR": env.wind_shear_exponent, "SIM_TETHER_FAIL": 0.0}
 
 
 def write_sitl_inputs(scenario: Scenario, out: Path) -> tuple[Path, Path]:

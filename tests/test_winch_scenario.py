@@ -55,6 +55,7 @@ def test_through_the_chain_passes_and_agrees_with_offline(chain, offline):
     assert winch["energy_j"] == pytest.approx(reference["energy_j"], rel=0.03)
     assert summary["chain"]["winch_energy_j"] == pytest.approx(winch["energy_j"], rel=0.01)
     assert any("tether snagged" in t for t in summary["chain"]["statustexts"])
+    assert summary["station_events"] == []  # SIM_TETHER_FAIL's first announcement is no news
 
 
 @pytest.mark.slow
