@@ -89,7 +89,9 @@ def test_one_station_on_14550_sees_systems_1_2_and_3(fleet):
                                   for kind in ("HEARTBEAT", "ATTITUDE")))["station"]
     assert _systems(seen, "HEARTBEAT") == {1, 2, 3}
     assert _systems(seen, "ATTITUDE") == {1, 2, 3}  # each estimator flies its own SITL
-    assert {m.get_srcComponent() for m, _ in seen} == {1}
+    assert {m.get_srcComponent() for m, _ in seen} <= {1, 169}  # the autopilot, its winch
+    winches = {m.get_srcSystem() for m, _ in seen if m.get_type() == "WINCH_STATUS"}
+    assert winches <= {1, 2, 3}  # each vehicle's winch in its own system
 
 
 def test_each_sitl_is_its_instances_system_on_its_own_truth_port(fleet):
