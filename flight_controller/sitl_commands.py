@@ -10,7 +10,8 @@
   0; otherwise passed to the SITL (which simulates the failure, or answers UNSUPPORTED), and the
   SITL's result is this flight controller's COMMAND_ACK to the station that asked.
 Answers come in the order the SITL received the commands, so the stations waiting for one
-command are queued in order.
+command are queued in order; at most MAX_WAITING per command (a SITL that never answers cannot
+grow the queue: the oldest waiter is dropped, and a station resends).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from mavlink_io.identity import FC_COMPONENT_ID, SITL_COMPONENT_ID
 WINCH_COMPONENT_ID = mavlink.MAV_COMP_ID_WINCH
 WINCH_STATUS_HZ = 5.0
 RELAYED = (mavlink.MAV_CMD_DO_WINCH, mavlink.MAV_CMD_INJECT_FAILURE)
+MAX_WAITING = 16
 
 
 class SitlCommands:
@@ -43,7 +45,9 @@ class SitlCommands:
 
     def forward(self, msg, station) -> None:
         """Passes a station's command to the SITL; its answer will go to `station`."""
-        self.waiting.setdefault(msg.command, []).append(station)
+        queue = self.waiting.setdefault(msg.command, [])
+        queue.append(station)
+        del queue[:-MAX_WAITING]
         if msg.command == mavlink.MAV_CMD_DO_WINCH:
             self.hil.send_bytes(bytes(msg.get_msgbuf()), self.hil.remote)
             return

@@ -1,0 +1,38 @@
+"""The flight controller's relay of DO_WINCH and INJECT_FAILURE to the SITL
+(flight_controller/sitl_commands.py): which commands it takes, and a bounded wait for answers."""
+
+from types import SimpleNamespace
+
+from flight_controller.sitl_commands import MAX_WAITING, SitlCommands
+from mavlink_io.endpoint import mavlink
+
+WINCH, INJECT = mavlink.MAV_CMD_DO_WINCH, mavlink.MAV_CMD_INJECT_FAILURE
+
+
+def _command(number, system=1, component=1):
+    return SimpleNamespace(command=number, target_system=system, target_component=component,
+                           param1=0, param2=0, param3=0, param4=0, param5=0, param6=0,
+                           param7=0, get_msgbuf=lambda: b"")
+
+
+def test_the_winch_is_reached_by_its_own_component_ours_or_all_and_failures_by_ours():
+    assert all(SitlCommands.addressed(_command(WINCH, component=c), 1) for c in (0, 1, 169))
+    assert not SitlCommands.addressed(_command(WINCH, component=51), 1)
+    assert SitlCommands.addressed(_command(INJECT, component=1), 1)
+    assert not SitlCommands.addressed(_command(INJECT, component=169), 1)
+    assert not SitlCommands.addressed(_command(WINCH, system=2), 1)  # another vehicle's
+    assert not SitlCommands.addressed(_command(mavlink.MAV_CMD_DO_SET_MODE), 1)
+
+
+def test_a_sitl_that_never_answers_cannot_grow_the_queue():
+    sent = []
+    hil = SimpleNamespace(remote=("127.0.0.1", 1), send_bytes=lambda *a: sent.append(a),
+                          send=sent.append,
+                          mav=SimpleNamespace(command_long_encode=lambda *a: a))
+    relay = SitlCommands(hil)
+    for i in range(3 * MAX_WAITING):
+        relay.forward(_command(INJECT), ("127.0.0.1", 1000 + i))
+    assert len(sent) == 3 * MAX_WAITING and len(relay.waiting[INJECT]) == MAX_WAITING
+    answer = SimpleNamespace(command=INJECT, result=mavlink.MAV_RESULT_ACCEPTED)
+    assert relay.on_ack(answer) == (("127.0.0.1", 1000 + 2 * MAX_WAITING),
+                                    mavlink.MAV_RESULT_ACCEPTED)  # the oldest still waiting
