@@ -54,6 +54,8 @@ class ChainOptions:
     station_ports: tuple[int, ...] = ()  # more stations the flight controller sends to
     fc_command: str | None = None  # the user's flight controller instead of autogyro-fc
     open_ended: bool = False  # the SITL gets no duration: it flies until stop()
+    log_split_mb: float = 512.0  # the log rolls over past this size (0: never)
+    log_split_s: float = 0.0  # ... or past this much simulated time (0: never)
 
 
 class ChainFailure(RuntimeError):
@@ -72,6 +74,11 @@ class ChainResult:
     statustexts: list
     tlog_path: Path | None = None
     station_events: list = field(default_factory=list)  # what other stations changed
+    log_files: tuple = ()  # the log's files: (log_path,), or its parts if it rolled over
+
+    @property
+    def logs(self) -> tuple:
+        return self.log_files or (self.log_path,)
 
 
 def git_revision(root: Path) -> str:
@@ -137,10 +144,15 @@ def write_sitl_inputs(scenario: Scenario, out: Path) -> tuple[Path, Path]:
 
 def run_chain(scenario: Scenario, out: Path, speed: str = "max",
               progress: Callable[[float, float], None] | None = None,
-              station_ports: tuple[int, ...] = (), fc_command: str | None = None) -> ChainResult:
+              station_ports: tuple[int, ...] = (), fc_command: str | None = None,
+              log_split_mb: float = ChainOptions.log_split_mb,
+              log_split_s: float = ChainOptions.log_split_s) -> ChainResult:
     """Flies the scenario to its duration. station_ports: more UDP ports the flight controller
-    sends telemetry to (a person's MAVProxy or QGroundControl, e.g. 14550)."""
-    chain = Chain(scenario, out, ChainOptions(speed, tuple(station_ports), fc_command), progress)
+    sends telemetry to (a person's MAVProxy or QGroundControl, e.g. 14550); the log rolls over
+    past log_split_mb or log_split_s (0: never)."""
+    chain = Chain(scenario, out, ChainOptions(speed, tuple(station_ports), fc_command,
+                                              log_split_mb=log_split_mb,
+                                              log_split_s=log_split_s), progress)
     try:
         chain.start()
         chain.fly()
@@ -213,9 +225,12 @@ class Chain:
         truth = self._closing(MavlinkEndpoint(bind_port=truth_port, system_id=GCS_SYSTEM_ID,
                                               component_id=GCS_COMPONENT_ID + 1,
                                               what="truth listener"))
+        options = self.options
         self.log = self._closing(FlightLog(out / f"{scenario.name}.mcap",
-                                           _metadata(scenario, self.options, self.ports),
-                                           schemas=SCHEMAS))
+                                           _metadata(scenario, options, self.ports),
+                                           schemas=SCHEMAS,
+                                           split_bytes=int(options.log_split_mb * 2**20) or None,
+                                           split_s=options.log_split_s or None))
         self.tlog = self._closing(TelemetryLog(out / f"{scenario.name}.tlog"))
         env = scenario.params.environment
         self.station = ScriptedStation(self.log, Scene(scenario.params), gcs, truth,
@@ -257,13 +272,16 @@ class Chain:
             if code not in (0, None) and not users and failure is None:
                 failure = f"{name} exited with code {code}"
         station = self.station
+        log = getattr(self, "log", None)
+        files = tuple(log.files) if log is not None and log.closed else ()
         self._result = ChainResult(
-            self.out / f"{self.scenario.name}.mcap", failure, self.t_s, wall,
+            files[0] if files else self.out / f"{self.scenario.name}.mcap", failure, self.t_s,
+            wall,
             _stats(self.out / "sitl_stats.json"), _stats(self.out / "fc_stats.json"),
             station.counters.resends if station else 0,
             station.counters.statustexts if station else [],
             self.out / f"{self.scenario.name}.tlog" if station else None,
-            station.counters.station_events if station else [])
+            station.counters.station_events if station else [], files)
         return self._result
 
     # --- flying -------------------------------------------------------------------------------

@@ -9,6 +9,11 @@ Crash safety: the log is written to NAME.mcap.part, flushed (a finished, compres
 least every wall second and every simulated second, and renamed to NAME.mcap when closed. A
 runner killed mid-run leaves the .part file: `autogyro log recover` rewrites its complete
 chunks as a valid file.
+Rollover (split_bytes, split_s): at a flush once the file has grown past split_bytes or spans
+split_s of simulated time, it is finished and the log goes on in a new file. A log that split
+is NAME.001.mcap, NAME.002.mcap, ... (one that never did stays NAME.mcap); each part is a
+complete MCAP file with the run's metadata and schemas, its channels registered afresh, and
+the sequence numbers go on counting across parts, so nothing is lost at a split.
 """
 
 from __future__ import annotations
@@ -67,22 +72,39 @@ class FlightLog:
     """Writes one run's log; `close()` finishes it (also after an exception in the run)."""
 
     def __init__(self, path: str | Path, metadata: dict[str, dict[str, str]], *,
-                 schemas: dict[str, tuple[str, bytes]] | None = None):
+                 schemas: dict[str, tuple[str, bytes]] | None = None,
+                 split_bytes: int | None = None, split_s: float | None = None):
         self.path = Path(path)
-        self.part = self.path.with_name(self.path.name + ".part")
-        self._file = open(self.part, "wb")
-        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
-        self._writer.start(profile=PROFILE, library="autogyro-sitl flight_log")
-        for name, data in metadata.items():
-            self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
-        self._schemas = {name: self._writer.register_schema(name, encoding, data)
-                         for name, (encoding, data) in (schemas or {}).items()}
-        self._channels: dict[str, int] = {}
+        self._metadata = {name: {k: str(v) for k, v in data.items()}
+                          for name, data in metadata.items()}
+        self._schema_specs = dict(schemas or {})
+        self.split_bytes, self.split_s = split_bytes, split_s
+        self.files: list[Path] = []  # the parts finished so far (all of them once closed)
         self.counts: dict[str, int] = {}
         self._last_ns = 0
         self._flushed_ns = 0
         self._flushed_wall = time.monotonic()
         self.closed = False
+        self._open(self.path.with_name(self.path.name + ".part"), start_ns=0)
+
+    def _open(self, part: Path, start_ns: int) -> None:
+        self.part = part
+        self._file = open(part, "wb")
+        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+        self._writer.start(profile=PROFILE, library="autogyro-sitl flight_log")
+        for name, data in self._metadata.items():
+            self._writer.add_metadata(name, data)
+        if self.files:
+            self._writer.add_metadata("part", {"index": str(len(self.files) + 1),
+                                               "previous": self.files[-1].name})
+        self._schemas = {name: self._writer.register_schema(name, encoding, data)
+                         for name, (encoding, data) in self._schema_specs.items()}
+        self._channels: dict[str, int] = {}
+        self._file_start_ns = start_ns
+
+    def _part_name(self, index: int) -> Path:
+        stem = self.path.name.removesuffix(".mcap")
+        return self.path.with_name(f"{stem}.{index:03d}.mcap")
 
     def _channel(self, topic: str, encoding: str, schema: str | None) -> int:
         channel = self._channels.get(topic)
@@ -90,7 +112,7 @@ class FlightLog:
             schema_id = self._schemas[schema] if schema else 0
             channel = self._writer.register_channel(topic, encoding, schema_id)
             self._channels[topic] = channel
-            self.counts[topic] = 0
+            self.counts.setdefault(topic, 0)  # sequence numbers go on across parts
         return channel
 
     def write(self, topic: str, t_ns: int, data: bytes, *, encoding: str = "json",
@@ -116,15 +138,35 @@ class FlightLog:
     def flush(self) -> None:
         self._writer.flush()
         self._flushed_wall, self._flushed_ns = time.monotonic(), self._last_ns
+        if self._due_to_split():
+            self._roll_over()
+
+    def _due_to_split(self) -> bool:
+        return bool((self.split_bytes and self._file.tell() >= self.split_bytes) or
+                    (self.split_s and self._last_ns - self._file_start_ns >= self.split_s * 1e9))
+
+    def _roll_over(self) -> None:
+        """Finishes this part as NAME.00k.mcap and goes on in the next (a NAME.mcap an earlier
+        run left in the folder goes: this run's log is its parts)."""
+        if not self.files:
+            self.path.unlink(missing_ok=True)
+        self._finish_part(self._part_name(len(self.files) + 1))
+        following = self._part_name(len(self.files) + 1)
+        self._open(following.with_name(following.name + ".part"), start_ns=self._last_ns)
+
+    def _finish_part(self, name: Path) -> None:
+        self._writer.finish()
+        self._file.close()
+        os.replace(self.part, name)
+        self.files.append(name)
 
     def close(self) -> Path:
-        """Finishes the file (summary, index) and renames NAME.mcap.part to NAME.mcap."""
+        """Finishes the file (summary, index) and renames NAME.mcap.part to NAME.mcap (the last
+        part NAME.00k.mcap.part to NAME.00k.mcap if the log split); returns the first file."""
         if not self.closed:
             self.closed = True
-            self._writer.finish()
-            self._file.close()
-            os.replace(self.part, self.path)
-        return self.path
+            self._finish_part(self._part_name(len(self.files) + 1) if self.files else self.path)
+        return self.files[0]
 
 
 @dataclass
@@ -192,12 +234,28 @@ def log_info(path: str | Path) -> LogInfo:
     return info
 
 
-def read_records(path: str | Path, topics: set[str]) -> dict[str, list[dict]]:
-    """The JSON messages of the given topics, in log order."""
+def log_files(where) -> list[Path]:
+    """The log files meant by a file, a run folder (its NAME.mcap, or the parts NAME.001.mcap
+    ... of a log that split, in order) or a list of files; LogError if there are none."""
+    if isinstance(where, (list, tuple)):
+        return [check_log_file(p) for p in where]
+    where = Path(where)
+    if not where.is_dir():
+        return [check_log_file(where)]
+    files = sorted(p for p in where.glob("*.mcap") if not p.name.endswith(".recovered.mcap"))
+    if not files:
+        raise LogError(f"{where}: no .mcap log in this folder")
+    return [check_log_file(p) for p in files]
+
+
+def read_records(where, topics: set[str]) -> dict[str, list[dict]]:
+    """The JSON messages of the given topics, in log order, from a log or a split log's parts
+    (see log_files)."""
     out: dict[str, list[dict]] = {t: [] for t in topics}
-    with open(check_log_file(path), "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(topics=list(topics)):
-            out[channel.topic].append(json.loads(message.data))
+    for path in log_files(where):
+        with open(path, "rb") as f:
+            for _, channel, message in make_reader(f).iter_messages(topics=list(topics)):
+                out[channel.topic].append(json.loads(message.data))
     return out
 
 

@@ -1,4 +1,7 @@
-"""`autogyro log info|recover FILE` and `autogyro plot LOG`: a run's MCAP log after the fact."""
+"""`autogyro log info|recover FILE` and `autogyro plot LOG`: a run's MCAP log after the fact.
+
+A log that rolled over (NAME.001.mcap, NAME.002.mcap, ...) is read as one: `log info` and
+`plot` take its run folder or its files."""
 
 from __future__ import annotations
 
@@ -7,7 +10,7 @@ import sys
 from pathlib import Path
 
 from .errors import UsageError
-from .flight_log import LogError, log_info, recover
+from .flight_log import LogError, log_files, log_info, recover
 from .log_series import series_from_log
 from .run_folder import claim
 
@@ -18,8 +21,9 @@ def add_log_arguments(parser: argparse.ArgumentParser) -> None:
     info = sub.add_parser("info", help="channels, message counts, duration and metadata",
                           description="Summarises a finished log: every channel with its "
                                       "encoding, schema and message count, the simulated time "
-                                      "span and the metadata records.")
-    info.add_argument("file", help="a .mcap log")
+                                      "span and the metadata records; a log split in parts "
+                                      "part by part, then in total.")
+    info.add_argument("file", nargs="+", help="a .mcap log, its parts, or a run folder")
     info.set_defaults(log_run=_info)
     rec = sub.add_parser("recover", help="salvage a log cut short (e.g. NAME.mcap.part)",
                          description="Copies every complete record of an unfinished or damaged "
@@ -39,8 +43,25 @@ def log_main(args: argparse.Namespace) -> int:
 
 
 def _info(args) -> int:
-    info = log_info(args.file)
-    print(f"{args.file}: {info.messages} messages, t = {info.start_ns * 1e-9:.3f} .. "
+    files = log_files(args.file[0] if len(args.file) == 1 else args.file)
+    infos = [log_info(path) for path in files]
+    for path, info in zip(files, infos):
+        _print_info(path, info)
+    if len(files) > 1:
+        total = {}
+        for info in infos:
+            for topic, ch in info.channels.items():
+                total[topic] = total.get(topic, 0) + ch["count"]
+        print(f"all {len(files)} parts: {sum(i.messages for i in infos)} messages, t = "
+              f"{infos[0].start_ns * 1e-9:.3f} .. {infos[-1].end_ns * 1e-9:.3f} s simulated")
+        width = max(len(t) for t in total)
+        for topic, count in sorted(total.items()):
+            print(f"  {topic:<{width}}  {count:>9}")
+    return 0
+
+
+def _print_info(path, info) -> None:
+    print(f"{path}: {info.messages} messages, t = {info.start_ns * 1e-9:.3f} .. "
           f"{info.end_ns * 1e-9:.3f} s simulated ({info.duration_s:.3f} s)")
     width = max(len(t) for t in info.channels) if info.channels else 10
     for topic, ch in sorted(info.channels.items()):
@@ -49,7 +70,6 @@ def _info(args) -> int:
     for name, data in info.metadata.items():
         shown = {k: (v if len(v) < 60 else v[:57] + "...") for k, v in data.items() if k != "text"}
         print(f"  metadata {name}: {shown}")
-    return 0
 
 
 def _recover(args) -> int:
@@ -65,7 +85,7 @@ def _recover(args) -> int:
 
 
 def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", help="a run's .mcap log")
+    parser.add_argument("log", nargs="+", help="a run's .mcap log, its parts, or its folder")
     parser.add_argument("--out", metavar="DIR", help="where to draw (default: beside the log)")
 
 
@@ -73,17 +93,20 @@ def plot_main(args: argparse.Namespace) -> int:
     from .run_outputs import draw_figures
 
     try:
-        log_info(args.log)  # a clear message for a missing or unfinished file
-        series, estimate = series_from_log(args.log)
+        files = log_files(args.log[0] if len(args.log) == 1 else args.log)
+        for path in files:
+            log_info(path)  # a clear message for a missing or unfinished file
+        series, estimate = series_from_log(files)
         if series["t_s"].size < 2:
-            raise LogError(f"{args.log} has no /truth samples to draw")
-        out = Path(args.out) if args.out else Path(args.log).parent
+            raise LogError(f"{' '.join(args.log)} has no /truth samples to draw")
+        out = Path(args.out) if args.out else files[0].parent
         lock = claim(out)  # not while a run writes there
     except (LogError, UsageError) as err:
         print(f"autogyro plot: error: {err}", file=sys.stderr)
         return 2
     with lock:
-        draw_figures(series, out, f"{Path(args.log).stem}: from the log", estimate)
+        name = files[0].name.removesuffix(".mcap").removesuffix(".001")
+        draw_figures(series, out, f"{name}: from the log", estimate)
     drawn = "attitude_control.png, rotor_states.png" + (", estimator.png" if estimate["t_s"].size
                                                           > 1 else "")
     print(f"drew {drawn} in {out}/")

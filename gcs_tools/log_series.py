@@ -10,7 +10,6 @@ log without reports keeps the /truth records' own values."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 
@@ -63,8 +62,9 @@ def with_active_reference(series: dict, controller: list[dict]) -> dict:
     return out
 
 
-def series_from_log(path: str | Path) -> tuple[dict, dict]:
-    """(truth series, estimate series) of a finished log."""
-    records = read_records(path, {"/truth", "/estimate", "/controller"})
+def series_from_log(where) -> tuple[dict, dict]:
+    """(truth series, estimate series) of a finished log: a file, a split log's parts, or a run
+    folder (flight_log.log_files)."""
+    records = read_records(where, {"/truth", "/estimate", "/controller"})
     series = with_active_reference(truth_series(records["/truth"]), records["/controller"])
     return series, estimate_series(records["/estimate"])

@@ -12,6 +12,7 @@ passed, 1 a check failed or the run crashed, 2 bad input (one line on stderr), 1
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from pathlib import Path
 
@@ -62,6 +63,16 @@ def _port(text: str) -> int:
     return port
 
 
+def _split(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: a number >= 0 (0: never)")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario",
                         help="scenario file (TOML), e.g. scenarios/paper_pitch_step.toml")
@@ -85,6 +96,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "in AUTOGYRO_HIL_PORT and AUTOGYRO_GCS_PORT (host: "
                              "AUTOGYRO_SITL_HOST), or as {hil_port} and {gcs_port} in CMD "
                              "(docs/flight_api.md)")
+    parser.add_argument("--log-split-mb", type=_split, default=512.0, metavar="MB",
+                        help="chain runs: the MCAP log rolls over to a new file past this size "
+                             "(NAME.001.mcap, NAME.002.mcap, ...; each a complete log; default "
+                             "512, about 3 simulated hours; 0: never)")
+    parser.add_argument("--log-split-s", type=_split, default=0.0, metavar="S",
+                        help="chain runs: ... or past this much simulated time per file "
+                             "(default 0: by size only)")
     parser.add_argument("--out", metavar="DIR",
                         help="output directory (default: runs/<scenario name>)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -127,7 +145,8 @@ def _run(args: argparse.Namespace, scenario: Scenario, out: Path) -> int:
         estimate = None
     else:
         result = run_chain(scenario, out, args.speed or "max", progress,
-                           tuple(args.station_port or ()), args.fc_command)
+                           tuple(args.station_port or ()), args.fc_command,
+                           args.log_split_mb, args.log_split_s)
         summary, series, estimate, title = chain_summary(scenario, out, result)
     progress.close()
     write_outputs(summary, out, series, title, estimate)

@@ -63,10 +63,17 @@ def claim(out: Path, option: str = "--out"):
 
 
 def keep_unfinished_log(out: Path, name: str) -> Path | None:
-    """Moves an earlier run's NAME.mcap.part aside; returns where it went (None: none)."""
-    part = out / f"{name}.mcap.part"
-    if not part.exists():
+    """Moves an earlier run's unfinished log (NAME.mcap.part, or the part NAME.00k.mcap.part a
+    rolled-over log was writing) aside; returns where it went (None: none). The finished parts
+    of an earlier rolled-over log (NAME.00k.mcap) are removed: this run's log replaces that
+    run's, as its NAME.mcap would be."""
+    for old in out.glob(f"{name}.[0-9][0-9][0-9].mcap"):
+        old.unlink()
+    parts = sorted(out.glob(f"{name}.mcap.part")) + sorted(
+        out.glob(f"{name}.[0-9][0-9][0-9].mcap.part"))
+    if not parts:
         return None
+    part = parts[0]
     stamp = time.strftime("%Y%m%d-%H%M%S", time.localtime(part.stat().st_mtime))
     kept = out / f"{name}.{stamp}.mcap.part"
     part.rename(kept)

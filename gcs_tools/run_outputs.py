@@ -50,8 +50,8 @@ def judged(scenario: Scenario, series: dict, divergence=None) -> dict:
 def chain_summary(scenario: Scenario, out: Path, result: ChainResult):
     """(summary, series or None, estimate, title) of a chain run, from its log; writes
     timeseries.npz."""
-    if result.log_path.exists():
-        series, estimate = series_from_log(result.log_path)
+    if all(path.exists() for path in result.logs):
+        series, estimate = series_from_log(list(result.logs))
     else:  # the run ended before its log was opened (a port taken, say)
         series, estimate = {"t_s": np.zeros(0)}, {"t_s": np.zeros(0)}
     flown = series["t_s"].size >= 2
@@ -65,6 +65,7 @@ def chain_summary(scenario: Scenario, out: Path, result: ChainResult):
     summary["passed"] = bool(summary.get("passed")) and result.failure is None
     summary["station_events"] = result.station_events
     summary["log"] = str(result.log_path)
+    summary["log_files"] = [str(path) for path in result.logs]  # its parts, if it rolled over
     summary["tlog"] = str(result.tlog_path) if result.tlog_path else None
     summary["wall_time_s"] = result.wall_time_s
     summary["real_time_factor"] = result.sim_time_s / max(result.wall_time_s, 1e-9)

@@ -603,6 +603,9 @@ COMMANDS: dict[str, Way] = {
     "autogyro run scenarios/turbulence.toml": Way(
         chain_run("runs/turbulence", "turbulence"), runs="autogyro run cut/turbulence.toml",
         why=f"600 s through the chain; {CUT}"),
+    "autogyro log info runs/smoke": Way(says(
+        r"^runs/smoke/smoke\.mcap: \d+ messages, t = 0\.000 \.\. 2\d\.\d+ s simulated",
+        r"^  /truth +\d+  json$")),
     "autogyro log info runs/smoke/smoke.mcap": Way(says(
         r"^runs/smoke/smoke\.mcap: \d+ messages, t = 0\.000 \.\. 2\d\.\d+ s simulated",
         r"^  /truth +\d+  json$", r"^  /scene/vehicle .*\[foxglove\.SceneUpdate\]$",
