@@ -244,7 +244,8 @@ def log_files(where) -> list[Path]:
         return [check_log_file(where)]
     files = sorted(p for p in where.glob("*.mcap") if not p.name.endswith(".recovered.mcap"))
     if not files:
-        raise LogError(f"{where}: no .mcap log in this folder")
+        raise LogError(f"{where}: no .mcap log in this folder (a run's log is DIR/NAME.mcap, "
+                       f"or DIR/NAME.001.mcap ... if it rolled over)")
     return [check_log_file(p) for p in files]
 
 
