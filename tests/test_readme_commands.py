@@ -263,9 +263,11 @@ class Workspace:
         return tuple(open(self.root / f"background-{number}.{kind}", "w+")
                      for kind in ("out", "err"))
 
-    def reap(self, timeout_s: float = 60.0) -> list[tuple[Started, Ran]]:
+    def reap(self, timeout_s: float = 150.0) -> list[tuple[Started, Ran]]:
         """Waits for the background processes to end (each README one ends by itself once
-        the block's next foreground line is done, or was stopped as a person would)."""
+        the block's next foreground line is done, or was stopped as a person would). The bound
+        is generous: an interrupted run stops its processes (up to 15 s each), then reads its
+        log and draws its figures, on a machine the other lanes load (CI once took over 60 s)."""
         reaped = []
         for started in self.background:
             try:
