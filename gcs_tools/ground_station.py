@@ -59,6 +59,7 @@ from mavlink_io.identity import (
     TETHER_TENSION_NAME,
 )
 from mavlink_io.step_clock import StepClock
+from sitl.winch_link import WINCH_ACTIONS
 
 from .actions import (
     ACTIONS,
@@ -79,9 +80,7 @@ SCENE_INTERVAL_S = 0.5
 ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5,
                   "lateral": 1e-5, "mode": 0.0}
 MODE_KINDS = ("altitude", "lateral", "mode")  # commands that leave attitude mode
-WINCH_ACTION_IDS = {"relaxed": mavlink.WINCH_RELAXED,
-                    "relative_length": mavlink.WINCH_RELATIVE_LENGTH_CONTROL,
-                    "rate": mavlink.WINCH_RATE_CONTROL, "lock": mavlink.WINCH_LOCK}
+WINCH_ACTION_IDS = {name: number for number, name in WINCH_ACTIONS.items()}
 WINCH_VALUES = {"WINCH_L": "winch_length_m", "WINCH_V": "winch_speed_m_s",
                 "WINCH_T": "winch_tension_n", "WINCH_P": "winch_power_w",
                 "WINCH_E": "winch_energy_j", "TETHER_ON": "tether_attached"}

@@ -33,7 +33,7 @@ from sitl.model.packing import (
 from sitl.model.trim import Trim, trim
 from sitl.model.turbulence import WindField
 
-from .actions import ACTIONS, WINCH_KEYS, winch_command
+from .actions import ACTIONS, winch_command
 from .interrupt import deferred_interrupt
 from .scenario import Scenario
 
@@ -72,8 +72,7 @@ class FlightState:
 
     def apply(self, changes: dict) -> None:
         for key, value in changes.items():
-            if key not in WINCH_KEYS:
-                ACTIONS[key].offline(self, value)
+            ACTIONS[key].offline(self, value)  # the winch keys' do nothing: one command, below
         command = winch_command(changes)
         if command is not None and self.tether_attached:
             self.winch = winch.command(self.winch, self.winch_params, *command)
@@ -114,13 +113,13 @@ def _fly(scenario: Scenario, progress, interrupted: Callable[[], bool]) -> RunRe
     env = FlightState(autopilot, params.environment.wind_speed_m_per_s,
                       params.environment.wind_direction_deg,
                       winch.initial(params.tether.length_m), params.winch)
-    weight = params.tether.linear_density_kg_per_m * params.environment.gravity_m_per_s2
     control_dt = 1.0 / scenario.rate_hz
     n_ticks = int(round(scenario.duration_s * scenario.rate_hz))
     record_every = max(1, int(round(scenario.record_interval_s * scenario.rate_hz)))
     progress_every = max(1, int(round(scenario.rate_hz)))
     x, u = start.x, start.brakes_nm
     out = model.evaluate(x, u, wind_vector(env.wind_speed, env.wind_direction))[1]
+    weight = model.tether_weight_n_per_m
     env.winch = winch.advance(env.winch, params.winch, out, weight, True, 0.0)  # its tension
     rows = [_row(0.0, x, u, out, env)]
     pending = list(scenario.actions)

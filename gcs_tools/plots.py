@@ -24,6 +24,15 @@ INSET_LEFT, INSET_WIDTH, INSET_HEIGHT = 0.55, 0.42, 0.34  # axes fractions, lowe
 INSET_MARGIN = 0.1  # room for the inset's title and a gap to the curves
 
 
+def _save(plt, fig, path: Path, title: str) -> Path:
+    """Every figure's ending: the title, a tight layout, the PNG (110 dpi), the figure freed."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _inset_bounds(ax, t, curves) -> list[float]:
     """Where the zoom goes, in axes fractions: the lower or the upper right, whichever band no
     curve crosses over the inset's width; if both are taken, the y-axis is widened so the curves
@@ -103,11 +112,7 @@ def attitude_figure(series, path: Path, title: str = "") -> Path:
         ax.set_xlabel("time (s)")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
-    fig.suptitle(title or "Controller performance")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, title or "Controller performance")
 
 
 def rotor_figure(series, path: Path, title: str = "") -> Path:
@@ -140,11 +145,7 @@ def rotor_figure(series, path: Path, title: str = "") -> Path:
         ax.set_xlabel("time (s)")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
-    fig.suptitle(title or "Rotor states")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, title or "Rotor states")
 
 
 def estimator_figure(truth, estimate, path: Path, title: str = "") -> Path:
@@ -169,11 +170,7 @@ def estimator_figure(truth, estimate, path: Path, title: str = "") -> Path:
     axes[0, 0].legend(fontsize=8, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
-    fig.suptitle(title or "estimator vs truth")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, title or "estimator vs truth")
 
 
 def winch_moved(series) -> bool:
@@ -218,8 +215,4 @@ def winch_figure(series, path: Path, title: str = "") -> Path:
             ax.axvline(t[broke[0]], color="tab:red", ls="--", lw=1)
     for ax in (c, d):
         ax.set_xlabel("time (s)")
-    fig.suptitle(title or "Winch")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path, title or "Winch")

@@ -117,7 +117,7 @@ def winch_summary(series) -> dict | None:
     broke = np.flatnonzero(attached < 0.5)
     return {"length_initial_m": float(length[0]), "length_final_m": float(length[-1]),
             "paid_out_m": float(length[-1] - length[0]),
-            "energy_j": float(np.nanmax(series["winch_energy_j"][-1:])),
+            "energy_j": float(series["winch_energy_j"][-1]),
             "energy_from_series_j": float(np.trapezoid(power, t)),
             "peak_tension_n": float(np.nanmax(series["winch_tension_n"])),
             "peak_power_w": float(np.nanmax(np.abs(power))),

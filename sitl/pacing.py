@@ -23,11 +23,14 @@ class Pacer:
     clock: Callable[[], float] = time.monotonic
     sleep: Callable[[float], None] = time.sleep
     overruns: int = 0
-    max_lag_s: float = 0.0
     max_gap_s: float = 0.0  # largest |simulated - wall x speed| seen at a step, s of sim time
     lags: LatencyHistogram = field(default_factory=LatencyHistogram)  # every wait's lag, s
     _wall0: float | None = field(default=None, repr=False)
     _sim0: float = 0.0
+
+    @property
+    def max_lag_s(self) -> float:
+        return self.lags.max_s
 
     @property
     def started(self) -> bool:
@@ -54,7 +57,6 @@ class Pacer:
         lag = max(0.0, now - target)
         if lag > step_s / self.speed:
             self.overruns += 1
-        self.max_lag_s = max(self.max_lag_s, lag)
         self.lags.add(lag)
         gap = abs((sim_t - self._sim0) - (now - self._wall0) * self.speed)
         self.max_gap_s = max(self.max_gap_s, gap)

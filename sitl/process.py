@@ -51,6 +51,7 @@ from mavlink_io.hil import (
     state_quaternion,
     trim_brakes,
 )
+from mavlink_io.histogram import LatencyHistogram
 from mavlink_io.identity import (
     HIL_PORT,
     INSTRUMENTS_HZ,
@@ -200,7 +201,8 @@ class Sitl:
         self._lockstep_started = None
         self._next_progress = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
-        self.winch = winch.advance(self.winch, params.winch, out, self._tether_weight, True, 0.0)
+        self.winch = winch.advance(self.winch, params.winch, out,
+                                   self.model.tether_weight_n_per_m, True, 0.0)
         self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot),
                                      self.model.wind_at_height(self.x[2], self.wind), self.u,
                                      self.winch)
@@ -212,11 +214,6 @@ class Sitl:
         if self.stream.wind_shear != env.wind_shear_exponent:
             env = replace(env, wind_shear_exponent=self.stream.wind_shear)
             self.model = Model(replace(self.model.params, environment=env))
-
-    @property
-    def _tether_weight(self) -> float:
-        t = self.params.tether
-        return t.linear_density_kg_per_m * self.params.environment.gravity_m_per_s2
 
     def _follow_tether(self, faults, t: float) -> None:
         """The catenary of the coming step: the winch's length, or none once the tether broke
@@ -298,7 +295,7 @@ class Sitl:
             clock.lap("physics")
             self.x = step.x
             self.winch = winch.advance(self.winch, self.params.winch, step.outputs,
-                                       self._tether_weight, self.tether_attached, dt,
+                                       self.model.tether_weight_n_per_m, self.tether_attached, dt,
                                        *vehicle_faults.winch_faults(faults, t))
             self.truth = truth_from_step(step, self.model.wind_at_height(step.x[2], self.wind),
                                          applied, self.winch, self.tether_attached)
@@ -342,11 +339,11 @@ class Sitl:
         if self._lockstep_started is not None:
             s.lockstep_wall_s = time.monotonic() - self._lockstep_started
         s.overruns = sum(p.overruns for p in pacers)
-        s.max_lag_s = max(p.max_lag_s for p in pacers)
         s.max_gap_s = max(p.max_gap_s for p in pacers)
-        lags = pacers[0].lags
-        for pacer in pacers[1:]:
+        lags = LatencyHistogram()
+        for pacer in pacers:
             lags.merge(pacer.lags)
+        s.max_lag_s = lags.max_s
         s.paced_waits = lags.count
         s.overrun_rate = s.overruns / lags.count if lags.count else 0.0
         s.lag_ms = lags.summary_ms()

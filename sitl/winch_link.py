@@ -16,11 +16,11 @@ from __future__ import annotations
 import math
 
 from mavlink_io.endpoint import mavlink
+from mavlink_io.hil import STANDARD_GRAVITY_M_S2
 
 from .model import winch
 
 WINCH_COMPONENT_ID = mavlink.MAV_COMP_ID_WINCH  # 169
-G0 = 9.80665  # MAVLink's WINCH_STATUS.tension is in kg
 BUS_VOLTAGE_V = 48.0
 UNKNOWN_TEMPERATURE = 32767
 # MAV_WINCH_STATUS_FLAG (common.xml; the bundled pymavlink knows the first four only)
@@ -50,10 +50,9 @@ def status_flags(state: winch.WinchState, params, attached: bool) -> int:
 
 
 def status_message(mav, time_usec: int, state: winch.WinchState, params, attached: bool):
-    electrical_w = state.power_w * params.efficiency if state.power_w >= 0.0 else \
-        state.power_w / params.efficiency
+    electrical_w = winch.electrical_power(state.power_w, params.efficiency)
     return mav.winch_status_encode(time_usec, state.length_m, state.speed_m_s,
-                                   state.tension_n / G0, BUS_VOLTAGE_V,
+                                   state.tension_n / STANDARD_GRAVITY_M_S2, BUS_VOLTAGE_V,
                                    -electrical_w / BUS_VOLTAGE_V, UNKNOWN_TEMPERATURE,
                                    status_flags(state, params, attached))
 

@@ -30,3 +30,31 @@ def mavlogdump(tlog: Path) -> list[str]:
                            "common", str(tlog)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     return [line for line in proc.stdout.splitlines() if line.strip()]
+
+
+def flown_offline(path: Path):
+    """(scenario, offline run) of a scenario file."""
+    from gcs_tools.offline import SIGNALS, run_offline
+    from gcs_tools.scenario import load_scenario
+
+    scenario = load_scenario(path, SIGNALS)
+    return scenario, run_offline(scenario)
+
+
+def check_results(scenario, run) -> list[dict]:
+    """Each of the scenario's checks judged on an offline run's series."""
+    from gcs_tools.verdict import evaluate_check
+
+    return [evaluate_check(c, run.timeseries, scenario.record_interval_s)
+            for c in scenario.checks]
+
+
+def chain_summary(path: Path, out: Path) -> tuple[dict, Path]:
+    """`autogyro run PATH --out OUT` through the chain, which must exit 0: (summary, OUT)."""
+    import json
+
+    from tests.sitl_harness import autogyro
+
+    done = autogyro("run", str(path), "--out", str(out), timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return json.loads((out / "summary.json").read_text()), out

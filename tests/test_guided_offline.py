@@ -6,21 +6,18 @@ from __future__ import annotations
 
 import pytest
 
-from gcs_tools.offline import SIGNALS, run_offline
-from gcs_tools.scenario import load_scenario
-from gcs_tools.verdict import evaluate_check, step_metrics
+from gcs_tools.verdict import step_metrics
+from tests.run_tools import check_results, flown_offline
 from tests.sitl_harness import ROOT
 
 
 def _flown(name: str):
-    scenario = load_scenario(ROOT / "scenarios" / f"{name}.toml", SIGNALS)
-    return scenario, run_offline(scenario)
+    return flown_offline(ROOT / "scenarios" / f"{name}.toml")
 
 
 def _failed_checks(scenario, run) -> list:
     assert run.divergence is None
-    results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
-               for c in scenario.checks]
+    results = check_results(scenario, run)
     return [(r["name"], r["value"]) for r in results if not r["passed"]]
 
 

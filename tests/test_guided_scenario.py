@@ -5,15 +5,12 @@ passes its checks both ways, and the two agree."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
-from gcs_tools.offline import SIGNALS, run_offline
-from gcs_tools.scenario import load_scenario
-from gcs_tools.verdict import evaluate_check
-from tests.sitl_harness import ROOT, autogyro
+from tests.run_tools import chain_summary as run_chain
+from tests.run_tools import check_results, flown_offline
+from tests.sitl_harness import ROOT
 
 pytestmark = pytest.mark.slow  # the chain run: ~1 min of wall time
 SCENARIO = ROOT / "tests" / "scenarios" / "altitude_short.toml"
@@ -21,17 +18,11 @@ SCENARIO = ROOT / "tests" / "scenarios" / "altitude_short.toml"
 
 @pytest.fixture(scope="module")
 def chain_summary(tmp_path_factory):
-    out = tmp_path_factory.mktemp("altitude_chain")
-    done = autogyro("run", str(SCENARIO), "--out", str(out), timeout=600)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return json.loads((out / "summary.json").read_text()), out
+    return run_chain(SCENARIO, tmp_path_factory.mktemp("altitude_chain"))
 
 
 def test_offline_passes():
-    scenario = load_scenario(SCENARIO, SIGNALS)
-    run = run_offline(scenario)
-    results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
-               for c in scenario.checks]
+    results = check_results(*flown_offline(SCENARIO))
     assert all(r["passed"] for r in results), results
 
 
@@ -50,17 +41,11 @@ POSITION = ROOT / "tests" / "scenarios" / "position_short.toml"
 
 @pytest.fixture(scope="module")
 def position_chain(tmp_path_factory):
-    out = tmp_path_factory.mktemp("position_chain")
-    done = autogyro("run", str(POSITION), "--out", str(out), timeout=600)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return json.loads((out / "summary.json").read_text()), out
+    return run_chain(POSITION, tmp_path_factory.mktemp("position_chain"))
 
 
 def test_station_keeping_offline_passes():
-    scenario = load_scenario(POSITION, SIGNALS)
-    run = run_offline(scenario)
-    results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
-               for c in scenario.checks]
+    results = check_results(*flown_offline(POSITION))
     assert all(r["passed"] for r in results), results
 
 

@@ -6,30 +6,25 @@ speed integrated again; chain and offline agree."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
 from gcs_tools.flight_log import read_records
-from gcs_tools.offline import SIGNALS, run_offline
-from gcs_tools.scenario import load_scenario
-from gcs_tools.verdict import evaluate_check, winch_summary
-from tests.sitl_harness import ROOT, autogyro
+from gcs_tools.verdict import winch_summary
+from tests.run_tools import chain_summary, check_results, flown_offline
+from tests.sitl_harness import ROOT
 
 SCENARIO = ROOT / "tests" / "scenarios" / "winch_short.toml"
 
 
 @pytest.fixture(scope="module")
 def offline():
-    scenario = load_scenario(SCENARIO, SIGNALS)
-    return scenario, run_offline(scenario)
+    return flown_offline(SCENARIO)
 
 
 def test_offline_passes_and_the_energy_is_tension_times_speed(offline):
     scenario, run = offline
-    results = [evaluate_check(c, run.timeseries, scenario.record_interval_s)
-               for c in scenario.checks]
+    results = check_results(scenario, run)
     assert all(r["passed"] for r in results), results
     winch = winch_summary(run.timeseries)
     assert winch["paid_out_m"] == pytest.approx(20.0, abs=1e-6)
@@ -40,10 +35,7 @@ def test_offline_passes_and_the_energy_is_tension_times_speed(offline):
 
 @pytest.fixture(scope="module")
 def chain(tmp_path_factory):
-    out = tmp_path_factory.mktemp("winch_chain")
-    done = autogyro("run", str(SCENARIO), "--out", str(out), timeout=600)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return json.loads((out / "summary.json").read_text()), out
+    return chain_summary(SCENARIO, tmp_path_factory.mktemp("winch_chain"))
 
 
 @pytest.mark.slow

@@ -36,6 +36,7 @@ from .packing import (
     P_HUB_RADIUS,
     P_TETHER_LENGTH,
     P_TETHER_ON,
+    P_TETHER_WEIGHT,
     ModelStatus,
     PackedModel,
     output_names,
@@ -105,6 +106,10 @@ class Model:
     @property
     def tether_length_m(self) -> float:
         return float(self.packed.p[P_TETHER_LENGTH])
+
+    @property
+    def tether_weight_n_per_m(self) -> float:
+        return float(self.packed.p[P_TETHER_WEIGHT])
 
     @property
     def tether_attached(self) -> bool:

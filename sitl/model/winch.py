@@ -1,8 +1,9 @@
 """The ground winch at the anchor O: the unstretched tether length l_t as a time-varying input.
 
 A pure model (no MAVLink, no clocks): `step` advances the winch by dt given the tension at the
-drum; the SITL and the offline runner call it once per physics step and hand the length to the
-catenary (Model.with_tether). The speed is positive paying out (the tether lengthens).
+drum; the SITL calls it once per physics step, the offline runner once per control period, and
+each hands the length to the catenary (Model.with_tether). The speed is positive paying out
+(the tether lengthens).
 
     relaxed          the motor freewheels: the tension pulls the line out, at up to max speed
     relative_length  reel by a signed length at a rate (trapezoidal: it slows to stop there)
@@ -75,7 +76,7 @@ def command(state: WinchState, params, action: str, length_m: float = 0.0,
         if not math.isfinite(rate_m_s):
             raise ValueError(f"winch rate {rate_m_s!r} m/s: expected a finite number")
         return state._replace(action=action, rate_m_s=max(-top, min(top, rate_m_s)),
-                       target_length_m=math.nan)
+                              target_length_m=math.nan)
     return state._replace(action=action, rate_m_s=0.0, target_length_m=math.nan)
 
 
@@ -119,11 +120,15 @@ def step(state: WinchState, params, tension_n: float, dt: float) -> WinchState:
         if before < target <= length or before > target >= length:  # crossed it this step
             length, speed = target, 0.0  # arrived: stop there (the ramp made it gentle)
     power = tension_n * speed
-    eta = params.efficiency
-    electrical = power * eta if power >= 0.0 else power / eta
+    electrical = electrical_power(power, params.efficiency)
     return WinchState(length, speed, state.action, state.target_length_m, state.rate_m_s,
                       state.energy_j + power * dt, state.electrical_energy_j + electrical * dt,
                       tension_n, slipping, state.snagged, state.runaway)
+
+
+def electrical_power(power_w: float, efficiency: float) -> float:
+    """At the generator's terminals: eta P made, P / eta taken when motoring (P < 0)."""
+    return power_w * efficiency if power_w >= 0.0 else power_w / efficiency
 
 
 def drum_tension(horizontal_n: float, vertical_n: float, length_m: float,
