@@ -69,7 +69,7 @@ class WinchCommands:
         args = (msg.param1, msg.param2, msg.param3, msg.param4)
         if getattr(msg, "confirmation", 0) > 0 and self._last == (source, args):
             return state, mavlink.MAV_RESULT_ACCEPTED, None  # a resend: done already
-        if round(msg.param1) not in (0, 1):
+        if msg.param1 not in (0.0, 1.0):  # NaN and infinities too: never round() them
             return state, mavlink.MAV_RESULT_DENIED, f"no winch {msg.param1:g} (only 1)"
         action = WINCH_ACTIONS.get(round(msg.param2)) if math.isfinite(msg.param2) else None
         if action is None:

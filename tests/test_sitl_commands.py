@@ -36,3 +36,19 @@ def test_a_sitl_that_never_answers_cannot_grow_the_queue():
     answer = SimpleNamespace(command=INJECT, result=mavlink.MAV_RESULT_ACCEPTED)
     assert relay.on_ack(answer) == (("127.0.0.1", 1000 + 2 * MAX_WAITING),
                                     mavlink.MAV_RESULT_ACCEPTED)  # the oldest still waiting
+
+
+def test_the_winch_answers_non_numbers_and_unknown_instances_without_failing():
+    """A hostile DO_WINCH (NaN or infinite instance or action) is refused, never raised."""
+    from sitl.model import winch
+    from sitl.model.params import WinchParams
+    from sitl.winch_link import WinchCommands
+
+    state = winch.initial(1000.0)
+    for instance, action in ((float("nan"), 1.0), (float("inf"), 1.0), (2.0, 1.0),
+                             (1.0, float("nan")), (1.0, float("-inf"))):
+        msg = SimpleNamespace(param1=instance, param2=action, param3=5.0, param4=1.0,
+                              confirmation=0, get_srcSystem=lambda: 255,
+                              get_srcComponent=lambda: 190)
+        after, result, why = WinchCommands().handle(msg, state, WinchParams(), True)
+        assert after == state and result != mavlink.MAV_RESULT_ACCEPTED and why
