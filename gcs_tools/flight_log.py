@@ -22,11 +22,12 @@ import json
 import math
 import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import orjson
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
@@ -249,14 +250,25 @@ def log_files(where) -> list[Path]:
     return [check_log_file(p) for p in files]
 
 
-def read_records(where, topics: set[str]) -> dict[str, list[dict]]:
-    """The JSON messages of the given topics, in log order, from a log or a split log's parts
-    (see log_files)."""
-    out: dict[str, list[dict]] = {t: [] for t in topics}
+def iter_records(where, topics) -> Iterator[tuple[str, dict]]:
+    """(topic, record) of the JSON messages of the given topics, one at a time in the order
+    they were written (FlightLog writes in time order), from a log or a split log's parts (see
+    log_files). Read straight through: a seeking reader would first load the index of every
+    chunk, which grows with the log."""
     for path in log_files(where):
         with open(path, "rb") as f:
-            for _, channel, message in make_reader(f).iter_messages(topics=list(topics)):
-                out[channel.topic].append(json.loads(message.data))
+            reader = NonSeekingReader(f)
+            for _, channel, message in reader.iter_messages(topics=list(topics),
+                                                            log_time_order=False):
+                yield channel.topic, orjson.loads(message.data)
+
+
+def read_records(where, topics: set[str]) -> dict[str, list[dict]]:
+    """The JSON messages of the given topics, in log order, all at once (iter_records streams
+    them)."""
+    out: dict[str, list[dict]] = {t: [] for t in topics}
+    for topic, record in iter_records(where, topics):
+        out[topic].append(record)
     return out
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .errors import UsageError
 from .flight_log import LogError, log_files, log_info, recover
-from .log_series import series_from_log
+from .log_series import digest_log
 from .run_folder import claim
 
 
@@ -96,7 +96,8 @@ def plot_main(args: argparse.Namespace) -> int:
         files = log_files(args.log[0] if len(args.log) == 1 else args.log)
         for path in files:
             log_info(path)  # a clear message for a missing or unfinished file
-        series, estimate = series_from_log(files)
+        digest = digest_log(files)  # one streaming pass, in fixed memory
+        series, estimate = digest.truth, digest.estimate
         if series["t_s"].size < 2:
             raise LogError(f"{' '.join(args.log)} has no /truth samples to draw")
         out = Path(args.out) if args.out else files[0].parent

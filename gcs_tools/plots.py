@@ -148,29 +148,38 @@ def rotor_figure(series, path: Path, title: str = "") -> Path:
     return _save(plt, fig, path, title or "Rotor states")
 
 
-def estimator_figure(truth, estimate, path: Path, title: str = "") -> Path:
-    """The flight controller's EKF against the truth: each angle, and the error (deg)."""
+def estimator_figure(truth, estimate, path: Path, title: str = "",
+                     settle_s: float = 10.0) -> Path:
+    """The flight controller's EKF against the truth: each angle, and the error (deg). The
+    error is the estimate's NAME_error column where it has one (the post-run analysis
+    interpolates the full-resolution truth), else the estimate minus the truth interpolated
+    here."""
     plt = _pyplot()
     fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
     t_e = estimate["t_s"]
     for row, (name, label) in enumerate((("xi_deg", "roll xi"), ("beta_deg", "pitch beta"),
                                          ("chi_deg", "yaw chi"))):
-        truth_at = np.interp(t_e, truth["t_s"], truth[name])
-        error = estimate[name] - truth_at
+        error = estimate.get(f"{name}_error")
+        if error is None:
+            error = estimate[name] - np.interp(t_e, truth["t_s"], truth[name])
         ax = axes[row, 0]
         ax.plot(truth["t_s"], truth[name], color="black", lw=1.0, label="truth")
         ax.plot(t_e, estimate[name], color="tab:blue", lw=0.7, alpha=0.8, label="EKF estimate")
         ax.set_ylabel(f"{label} (deg)")
         ax = axes[row, 1]
         ax.plot(t_e, error, color="tab:red", lw=0.6)
-        rms = float(np.sqrt(np.mean(error[t_e >= 10.0] ** 2))) if np.any(t_e >= 10) else np.nan
         ax.axhline(0.0, color="grey", lw=0.5)
         ax.set_ylabel("estimate - truth (deg)")
-        ax.set_title(f"{label}: RMS {rms:.4f} deg after 10 s", fontsize=9)
+        ax.set_title(f"{label}: largest |error| {_largest(error[t_e >= settle_s]):.4f} deg "
+                     f"after {settle_s:g} s", fontsize=9)
     axes[0, 0].legend(fontsize=8, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
     return _save(plt, fig, path, title or "estimator vs truth")
+
+
+def _largest(values: np.ndarray) -> float:
+    return float(np.max(np.abs(values))) if values.size else float("nan")
 
 
 def winch_moved(series) -> bool:

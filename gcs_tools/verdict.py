@@ -16,6 +16,8 @@ import math
 import numpy as np
 
 from .scenario import Check, Scenario
+from .series_digest import Tail
+from .window_stats import EDGE_S, Moments, WindowStats
 
 ROTORS = ("A", "B", "D", "E")
 WINDOW_S = 200.0  # the paper's "last 200 s before and after the step"
@@ -24,104 +26,210 @@ REACH_SLACK_S = 0.1  # a chain run stops within 0.05 s of its duration, between 
 
 def _window(series, start: float, end: float) -> np.ndarray:
     t = series["t_s"]
-    return (t >= start - 1e-9) & (t <= end + 1e-9)
+    return (t >= start - EDGE_S) & (t <= end + EDGE_S)
 
 
 def statistic(values: np.ndarray, stat: str) -> float:
-    if values.size == 0:
-        return math.nan
-    return {"mean": np.mean, "mean_abs": lambda v: np.mean(np.abs(v)), "max": np.max,
-            "min": np.min, "max_abs": lambda v: np.max(np.abs(v)), "final": lambda v: v[-1],
-            "std": np.std}[stat](values).item()
+    moments = Moments()
+    moments.add(values)
+    return moments.value(stat)
 
 
 def reached(check: Check, series, record_interval_s: float = 0.0) -> bool:
     """Whether the samples cover the check's window to its end (within one record interval)."""
     t = series["t_s"]
-    return t.size > 0 and float(t[-1]) >= check.to_s - record_interval_s - REACH_SLACK_S
+    return t.size > 0 and _reaches(check, float(t[-1]), record_interval_s)
 
 
-def evaluate_check(check: Check, series, record_interval_s: float = 0.0) -> dict:
+def _reaches(check: Check, flown_to_s: float, record_interval_s: float) -> bool:
+    return flown_to_s >= check.to_s - record_interval_s - REACH_SLACK_S
+
+
+def _check_result(check: Check, window: WindowStats, flown_to_s: float | None,
+                  record_interval_s: float) -> dict:
     result = {"name": check.name, "signal": check.signal, "stat": check.stat,
               "window_s": [check.from_s, check.to_s], "min": check.min, "max": check.max}
-    if not reached(check, series, record_interval_s):
-        t = series["t_s"]
+    if flown_to_s is None or not _reaches(check, flown_to_s, record_interval_s):
         return {**result, "value": None, "passed": None, "reached": False,
-                "flown_to_s": float(t[-1]) if t.size else 0.0}
-    value = statistic(series[check.signal][_window(series, check.from_s, check.to_s)], check.stat)
+                "flown_to_s": flown_to_s or 0.0}
+    value = window.value(check.signal, check.stat)
     passed = math.isfinite(value) and (check.min is None or value >= check.min) and \
         (check.max is None or value <= check.max)
     return {**result, "value": value, "passed": bool(passed), "reached": True}
 
 
-def _windows(scenario: Scenario, series) -> tuple[tuple[float, float], tuple[float, float]]:
-    """(before, after): the last WINDOW_S s before the first pitch step, and of the run."""
-    end = float(series["t_s"][-1])
-    step = scenario.first_action_time("beta_ref_deg")
-    if step is None:
-        step = end
-    return (max(0.0, step - WINDOW_S), step), (max(0.0, end - WINDOW_S), end)
+def evaluate_check(check: Check, series, record_interval_s: float = 0.0) -> dict:
+    window = WindowStats(check.from_s, check.to_s, [check.signal])
+    window.add(series)
+    t = series["t_s"]
+    return _check_result(check, window, float(t[-1]) if t.size else None, record_interval_s)
 
 
-def _mean(series, name, window) -> float:
-    return statistic(series[name][_window(series, *window)], "mean")
+BEFORE_SIGNALS = ("beta_error_deg", "z_c_m", "x_c_m", "tension_n") + tuple(
+    f"omega_{r}_rad_s" for r in ROTORS) + tuple(f"mu_{r}" for r in ROTORS)
+AFTER_SIGNALS = BEFORE_SIGNALS + tuple(f"u{i + 1}_nm" for i in range(4))
+U_SIGNALS = tuple(f"u{i + 1}_nm" for i in range(4))
 
 
-def summarize(scenario: Scenario, series, checks: list[dict], *, divergence=None) -> dict:
-    """The summary.json figures (keys as in the issue), checks and the run's status."""
-    before, after = _windows(scenario, series)
-    step = scenario.first_action_time("beta_ref_deg")
-    transition = (step, float(series["t_s"][-1])) if step is not None else \
-        (0.1 * scenario.duration_s, float(series["t_s"][-1]))
-    mask = _window(series, *transition)
-    u_all = np.concatenate([series[f"u{i + 1}_nm"] for i in range(4)])
-    summary = {
-        "scenario": scenario.name,
-        "duration_s": float(series["t_s"][-1]),
-        "windows_s": {"before": list(before), "after": list(after), "transition": list(transition)},
-        "beta_error_deg": {
-            "before": statistic(series["beta_error_deg"][_window(series, *before)], "mean_abs"),
-            "after": statistic(series["beta_error_deg"][_window(series, *after)], "mean_abs")},
-        "chi_peak_deg": statistic(series["chi_deg"][mask], "max_abs"),
-        "xi_peak_deg": statistic(series["xi_deg"][mask], "max_abs"),
-        "u_min_nm": float(u_all.min()),
-        "u_max_nm": float(u_all.max()),
-        "omega_before_rad_s": {r: _mean(series, f"omega_{r}_rad_s", before) for r in ROTORS},
-        "omega_after_rad_s": {r: _mean(series, f"omega_{r}_rad_s", after) for r in ROTORS},
-        "y_c_final_m": float(series["y_c_m"][-1]),
-        "z_c_before_m": _mean(series, "z_c_m", before),
-        "z_c_after_m": _mean(series, "z_c_m", after),
-        "x_c_before_m": _mean(series, "x_c_m", before),
-        "x_c_after_m": _mean(series, "x_c_m", after),
-        "tension_before_n": _mean(series, "tension_n", before),
-        "tension_after_n": _mean(series, "tension_n", after),
-        "mu_before": {r: _mean(series, f"mu_{r}", before) for r in ROTORS},
-        "mu_after": {r: _mean(series, f"mu_{r}", after) for r in ROTORS},
-        "u_mean_after_nm": [_mean(series, f"u{i + 1}_nm", after) for i in range(4)],
-        "winch": winch_summary(series),
-        "checks": checks,
-        "diverged": None if divergence is None else str(divergence),
-    }
-    summary["passed"] = divergence is None and all(c["passed"] is True for c in checks)
+class Verdict:
+    """The checks and the summary figures of a run whose time series comes in chunks (in time
+    order), in fixed memory: each window's statistics accumulate as its samples pass, and the
+    last WINDOW_S s (the `after` window, known only at the end) are kept whole."""
+
+    def __init__(self, scenario: Scenario, record_interval_s: float | None = None):
+        self.scenario = scenario
+        self.record_interval_s = scenario.record_interval_s if record_interval_s is None \
+            else record_interval_s
+        self.check_windows = [WindowStats(c.from_s, c.to_s, [c.signal]) for c in scenario.checks]
+        self.step_s = scenario.first_action_time("beta_ref_deg")
+        self.before = None if self.step_s is None else \
+            WindowStats(max(0.0, self.step_s - WINDOW_S), self.step_s, BEFORE_SIGNALS)
+        start = self.step_s if self.step_s is not None else 0.1 * scenario.duration_s
+        self.transition = WindowStats(start, math.inf, ("chi_deg", "xi_deg"))
+        self.u_all = Moments()
+        self.tail = Tail(WINDOW_S + 1.0)
+        self.winch = WinchTally()
+        self.first_t_s: float | None = None
+        self.last_t_s: float | None = None
+        self.samples = 0
+
+    def add(self, chunk: dict[str, np.ndarray]) -> None:
+        if chunk["t_s"].size == 0:
+            return
+        for window in self.check_windows + [self.transition] + (
+                [self.before] if self.before else []):
+            window.add(chunk)
+        for name in U_SIGNALS:
+            self.u_all.add(chunk[name])
+        self.tail.add({k: chunk[k] for k in ("t_s", *AFTER_SIGNALS, "y_c_m")})
+        self.winch.add(chunk)
+        if self.first_t_s is None:
+            self.first_t_s = float(chunk["t_s"][0])
+        self.last_t_s = float(chunk["t_s"][-1])
+        self.samples += chunk["t_s"].size
+
+    def checks(self) -> list[dict]:
+        flown_to = self.last_t_s if self.samples else None
+        return [_check_result(c, w, flown_to, self.record_interval_s)
+                for c, w in zip(self.scenario.checks, self.check_windows)]
+
+    def windows(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(before, after): the last WINDOW_S s before the first pitch step, and of the run."""
+        end = self.last_t_s
+        step = end if self.step_s is None else self.step_s
+        return (max(0.0, step - WINDOW_S), step), (max(0.0, end - WINDOW_S), end)
+
+    def summary(self, divergence=None) -> dict:
+        """The summary.json figures (keys as in the issue), checks and the run's status."""
+        checks = self.checks()
+        if self.samples < 2:  # nothing flown to summarise
+            return {"scenario": self.scenario.name, "duration_s": 0.0, "checks": checks,
+                    "diverged": None if divergence is None else str(divergence),
+                    "passed": False}
+        before, after = self.windows()
+        tail = self.tail.series()
+        after_stats = WindowStats(*after, AFTER_SIGNALS)
+        after_stats.add(tail)
+        if self.before is None:  # no step: "before" is the run's last WINDOW_S s as well
+            before_stats = after_stats
+        else:
+            before_stats = self.before
+        summary = {
+            "scenario": self.scenario.name,
+            "duration_s": self.last_t_s,
+            "windows_s": {"before": list(before), "after": list(after),
+                          "transition": [self.transition.from_s, self.last_t_s]},
+            "beta_error_deg": {"before": before_stats.value("beta_error_deg", "mean_abs"),
+                               "after": after_stats.value("beta_error_deg", "mean_abs")},
+            "chi_peak_deg": self.transition.value("chi_deg", "max_abs"),
+            "xi_peak_deg": self.transition.value("xi_deg", "max_abs"),
+            "u_min_nm": self.u_all.value("min"),
+            "u_max_nm": self.u_all.value("max"),
+            "omega_before_rad_s": {r: before_stats.value(f"omega_{r}_rad_s", "mean")
+                                   for r in ROTORS},
+            "omega_after_rad_s": {r: after_stats.value(f"omega_{r}_rad_s", "mean")
+                                  for r in ROTORS},
+            "y_c_final_m": float(tail["y_c_m"][-1]),
+            "z_c_before_m": before_stats.value("z_c_m", "mean"),
+            "z_c_after_m": after_stats.value("z_c_m", "mean"),
+            "x_c_before_m": before_stats.value("x_c_m", "mean"),
+            "x_c_after_m": after_stats.value("x_c_m", "mean"),
+            "tension_before_n": before_stats.value("tension_n", "mean"),
+            "tension_after_n": after_stats.value("tension_n", "mean"),
+            "mu_before": {r: before_stats.value(f"mu_{r}", "mean") for r in ROTORS},
+            "mu_after": {r: after_stats.value(f"mu_{r}", "mean") for r in ROTORS},
+            "u_mean_after_nm": [after_stats.value(name, "mean") for name in U_SIGNALS],
+            "winch": self.winch.summary(),
+            "checks": checks,
+            "diverged": None if divergence is None else str(divergence),
+        }
+        summary["passed"] = divergence is None and all(c["passed"] is True for c in checks)
+        return summary
+
+
+def summarize(scenario: Scenario, series, checks: list[dict] | None = None, *,
+              divergence=None) -> dict:
+    """The summary of a whole series at once (the offline runner's): Verdict on one chunk.
+    `checks`, if given, replace the ones judged here."""
+    verdict = Verdict(scenario)
+    verdict.add(series)
+    summary = verdict.summary(divergence)
+    if checks is not None:
+        summary["checks"] = checks
+        summary["passed"] = divergence is None and all(c["passed"] is True for c in checks)
     return summary
 
 
-def winch_summary(series) -> dict | None:
+class WinchTally:
     """What the winch did: the line's range, the energy it made (its own integral, and the
     recorded tension times speed integrated again, a check of the first), the tether's fate."""
-    if "winch_length_m" not in series or not np.any(np.isfinite(series["winch_length_m"])):
-        return None
-    t, length = series["t_s"], series["winch_length_m"]
-    power = np.nan_to_num(series["winch_tension_n"] * series["winch_speed_m_s"])
-    attached = series["tether_attached"]
-    broke = np.flatnonzero(attached < 0.5)
-    return {"length_initial_m": float(length[0]), "length_final_m": float(length[-1]),
-            "paid_out_m": float(length[-1] - length[0]),
-            "energy_j": float(series["winch_energy_j"][-1]),
-            "energy_from_series_j": float(np.trapezoid(power, t)),
-            "peak_tension_n": float(np.nanmax(series["winch_tension_n"])),
-            "peak_power_w": float(np.nanmax(np.abs(power))),
-            "tether_broke_at_s": float(t[broke[0]]) if broke.size else None}
+
+    def __init__(self):
+        self.moved = False
+        self.length_initial_m = self.length_final_m = self.energy_j = math.nan
+        self.energy_from_series_j = 0.0
+        self.peak_tension_n = self.peak_power_w = math.nan
+        self.tether_broke_at_s: float | None = None
+        self._last: tuple[float, float] | None = None  # (t, power) of the previous chunk's end
+        self._started = False
+
+    def add(self, chunk: dict[str, np.ndarray]) -> None:
+        if "winch_length_m" not in chunk or chunk["t_s"].size == 0:
+            return
+        t, length = chunk["t_s"], chunk["winch_length_m"]
+        power = np.nan_to_num(chunk["winch_tension_n"] * chunk["winch_speed_m_s"])
+        if not self._started:
+            self.length_initial_m, self._started = float(length[0]), True
+        self.moved = self.moved or bool(np.any(np.isfinite(length)))
+        self.length_final_m = float(length[-1])
+        self.energy_j = float(chunk["winch_energy_j"][-1])
+        if self._last is not None:  # the segment between two chunks
+            t = np.concatenate([[self._last[0]], t])
+            power = np.concatenate([[self._last[1]], power])
+        self.energy_from_series_j += float(np.trapezoid(power, t))
+        self._last = (float(t[-1]), float(power[-1]))
+        self.peak_tension_n = float(np.fmax(self.peak_tension_n,
+                                            np.fmax.reduce(chunk["winch_tension_n"])))
+        self.peak_power_w = float(np.fmax(self.peak_power_w, np.max(np.abs(power))))
+        broke = np.flatnonzero(chunk["tether_attached"] < 0.5)
+        if self.tether_broke_at_s is None and broke.size:
+            self.tether_broke_at_s = float(chunk["t_s"][broke[0]])
+
+    def summary(self) -> dict | None:
+        if not self.moved:
+            return None
+        return {"length_initial_m": self.length_initial_m,
+                "length_final_m": self.length_final_m,
+                "paid_out_m": self.length_final_m - self.length_initial_m,
+                "energy_j": self.energy_j, "energy_from_series_j": self.energy_from_series_j,
+                "peak_tension_n": self.peak_tension_n, "peak_power_w": self.peak_power_w,
+                "tether_broke_at_s": self.tether_broke_at_s}
+
+
+def winch_summary(series) -> dict | None:
+    tally = WinchTally()
+    tally.add(series)
+    return tally.summary()
 
 
 def step_metrics(series, t_step_s: float, signal: str, before: float, after: float,
