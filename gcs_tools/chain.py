@@ -15,6 +15,7 @@ of its own and sends its user's commands in between, with the SITL flying until 
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 import time
@@ -33,6 +34,7 @@ from sitl.model.params import params_to_dict
 from . import processes
 from .flight_log import FlightLog
 from .ground_station import ScriptedStation
+from .memory_watch import MemoryWatch
 from .scenario import Scenario
 from .scene import SCHEMAS, Scene
 from .tlog import TelemetryLog
@@ -75,6 +77,7 @@ class ChainResult:
     tlog_path: Path | None = None
     station_events: list = field(default_factory=list)  # what other stations changed
     log_files: tuple = ()  # the log's files: (log_path,), or its parts if it rolled over
+    memory: dict | None = None  # memory_watch.MemoryWatch.summary() of the three processes
 
     @property
     def logs(self) -> tuple:
@@ -189,6 +192,7 @@ class Chain:
         self._last_t, self._last_advance = -1.0, time.monotonic()
         self._flight_start = time.perf_counter()
         self._result: ChainResult | None = None
+        self.memory: MemoryWatch | None = None
 
     @property
     def t_s(self) -> float:
@@ -213,6 +217,8 @@ class Chain:
         trim = processes.read_trim(out / "trim.json")
         _write_gains(scenario, out / "fc_parameters.json")
         self.fc = self._spawn(lambda: self._start_fc(trim))
+        self.memory = MemoryWatch({"station": os.getpid(), "sitl": self.sitl.popen.pid,
+                                   "fc": self.fc.popen.pid})
         self._flight_start = time.perf_counter()
         self._last_advance = time.monotonic()
 
@@ -263,6 +269,9 @@ class Chain:
         logs and sockets. Safe to call more than once, and after a failed start()."""
         if self._result is not None:
             return self._result
+        if self.memory is not None:
+            self.memory.sample(self.t_s, force=True)  # the last, before they stop
+            self.memory.write_csv(self.out / "memory.csv")
         codes = {c.name: (c.stop(), c.group) for c in self._children}
         for thing in self._closables:
             thing.close()
@@ -279,9 +288,10 @@ class Chain:
             wall,
             _stats(self.out / "sitl_stats.json"), _stats(self.out / "fc_stats.json"),
             station.counters.resends if station else 0,
-            station.counters.statustexts if station else [],
+            list(station.counters.statustexts) if station else [],
             self.out / f"{self.scenario.name}.tlog" if station else None,
-            station.counters.station_events if station else [], files)
+            list(station.counters.station_events) if station else [], files,
+            self.memory.summary() if self.memory is not None else None)
         return self._result
 
     # --- flying -------------------------------------------------------------------------------
@@ -310,6 +320,8 @@ class Chain:
             action = self._pending.pop(0)
             station.apply(action.changes, action.t_s)
         self._report_progress()
+        if self.memory is not None:
+            self.memory.sample(station.t_s)
         self._check_clock(now)
         if self.sitl.returncode == 0 and not self.options.open_ended:
             station.poll(0.05)  # finished its duration: take what is still in flight

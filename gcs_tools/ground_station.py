@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 import select
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -76,6 +77,7 @@ from .scene import SCENE, TRANSFORMS, Scene
 from .tlog import TelemetryLog
 
 RESEND_S = 0.5
+KEPT_EVENTS = 500  # status texts and station events kept for the summary (the latest)
 SCENE_INTERVAL_S = 0.5
 ECHO_TOLERANCE = {"attitude": math.radians(0.01), "param": 1e-4, "altitude": 1e-5,
                   "lateral": 1e-5, "mode": 0.0}
@@ -109,8 +111,9 @@ class Counters:
     truth_samples: int = 0
     estimate_samples: int = 0
     resends: int = 0
-    statustexts: list = field(default_factory=list)
-    station_events: list = field(default_factory=list)  # {"t_s", "what", ...}
+    # the latest of each, in fixed memory (the log's /events keeps them all)
+    statustexts: deque = field(default_factory=lambda: deque(maxlen=KEPT_EVENTS))
+    station_events: deque = field(default_factory=lambda: deque(maxlen=KEPT_EVENTS))
 
 
 class ScriptedStation:

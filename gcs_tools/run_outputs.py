@@ -11,10 +11,12 @@ import numpy as np
 
 from .chain import INTERRUPTED, ChainResult
 from .flight_log import json_safe
-from .log_series import estimator_error, series_from_log
+from .log_series import ESTIMATOR_SETTLE_S, LogSeries, digest_log, estimator_error
+from .memory_watch import peak_rss_mb
 from .plots import attitude_figure, estimator_figure, rotor_figure, winch_figure, winch_moved
 from .scenario import Scenario
-from .verdict import evaluate_check, summarize
+from .series_digest import ColumnSpool
+from .verdict import Verdict
 
 
 def draw_figures(series: dict, out: Path, title: str, estimate: dict | None = None) -> None:
@@ -23,7 +25,8 @@ def draw_figures(series: dict, out: Path, title: str, estimate: dict | None = No
     if winch_moved(series):
         winch_figure(series, out / "winch.png", title)
     if estimate is not None and estimate["t_s"].size > 1:
-        estimator_figure(series, estimate, out / "estimator.png", title)
+        estimator_figure(series, estimate, out / "estimator.png", title,
+                         settle_s=ESTIMATOR_SETTLE_S)
 
 
 def outcome(summary: dict) -> str:
@@ -40,24 +43,34 @@ def outcome(summary: dict) -> str:
 
 
 def judged(scenario: Scenario, series: dict, divergence=None) -> dict:
-    checks = [evaluate_check(c, series, scenario.record_interval_s) for c in scenario.checks]
-    if series["t_s"].size < 2:  # nothing flown to summarise
-        return {"scenario": scenario.name, "duration_s": 0.0, "checks": checks,
-                "diverged": None if divergence is None else str(divergence), "passed": False}
-    return summarize(scenario, series, checks, divergence=divergence)
+    """The checks and summary of a whole series (the offline runner's)."""
+    verdict = Verdict(scenario)
+    verdict.add(series)
+    return verdict.summary(divergence)
+
+
+def _analysed(scenario: Scenario, out: Path, result: ChainResult) -> tuple[dict, LogSeries]:
+    """(summary, figure series) of a chain run: one streaming pass over its log, in fixed
+    memory; writes timeseries.npz (every sample) from the spooled columns."""
+    verdict = Verdict(scenario)
+    if not all(path.exists() for path in result.logs):  # ended before its log was opened
+        empty = {"t_s": np.zeros(0)}
+        return verdict.summary(result.sitl_stats.get("diverged")), LogSeries(
+            empty, empty, estimator_error(empty, empty), 0)
+    with peak_rss_mb() as memory, ColumnSpool(out) as spool:
+        series = digest_log(list(result.logs), also=(verdict, spool))
+        if series.truth_samples >= 2:
+            spool.write_npz(out / "timeseries.npz")
+        summary = verdict.summary(result.sitl_stats.get("diverged"))
+    summary["analysis_memory_mb"] = memory or None  # the runner's RSS, and its peak in here
+    return summary, series
 
 
 def chain_summary(scenario: Scenario, out: Path, result: ChainResult):
-    """(summary, series or None, estimate, title) of a chain run, from its log; writes
-    timeseries.npz."""
-    if all(path.exists() for path in result.logs):
-        series, estimate = series_from_log(list(result.logs))
-    else:  # the run ended before its log was opened (a port taken, say)
-        series, estimate = {"t_s": np.zeros(0)}, {"t_s": np.zeros(0)}
-    flown = series["t_s"].size >= 2
-    summary = judged(scenario, series, result.sitl_stats.get("diverged"))
-    if flown:
-        np.savez_compressed(out / "timeseries.npz", **series)
+    """(summary, figure series or None, estimate figure series, title) of a chain run, from its
+    log; writes timeseries.npz."""
+    summary, series = _analysed(scenario, out, result)
+    flown = series.truth_samples >= 2
     summary["mode"] = "chain"
     summary["seed"] = scenario.seed
     summary["interrupted"] = result.failure == INTERRUPTED
@@ -69,12 +82,12 @@ def chain_summary(scenario: Scenario, out: Path, result: ChainResult):
     summary["tlog"] = str(result.tlog_path) if result.tlog_path else None
     summary["wall_time_s"] = result.wall_time_s
     summary["real_time_factor"] = result.sim_time_s / max(result.wall_time_s, 1e-9)
-    summary["chain"] = _chain_figures(result, series, estimate)
+    summary["chain"] = _chain_figures(result, series, flown)
     title = f"{scenario.name}: full MAVLink chain, controller on the EKF estimate"
-    return summary, (series if flown else None), estimate, title
+    return summary, (series.truth if flown else None), series.estimate, title
 
 
-def _chain_figures(result: ChainResult, series: dict, estimate: dict) -> dict:
+def _chain_figures(result: ChainResult, series: LogSeries, flown: bool) -> dict:
     sitl, fc = result.sitl_stats, result.fc_stats
     figures = {"sim_time_s": result.sim_time_s,
                "lockstep_real_time_factor": sitl.get("lockstep_real_time_factor"),
@@ -89,9 +102,10 @@ def _chain_figures(result: ChainResult, series: dict, estimate: dict) -> dict:
                "winch_energy_j": sitl.get("winch_energy_j"),  # the SITL's, every 4 ms step
                "winch_electrical_energy_j": sitl.get("winch_electrical_energy_j"),
                "injected_failures": sitl.get("injected_failures"),
-               "tether_broke_at_s": sitl.get("tether_broke_at_s")}
-    if series["t_s"].size >= 2:
-        figures["estimator_error_deg"] = estimator_error(series, estimate, after_s=10.0)
+               "tether_broke_at_s": sitl.get("tether_broke_at_s"),
+               "memory": result.memory}
+    if flown:
+        figures["estimator_error_deg"] = series.estimator_error
     return figures
 
 
