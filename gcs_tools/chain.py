@@ -218,7 +218,7 @@ class Chain:
         _write_gains(scenario, out / "fc_parameters.json")
         self.fc = self._spawn(lambda: self._start_fc(trim))
         self.memory = MemoryWatch({"station": os.getpid(), "sitl": self.sitl.popen.pid,
-                                   "fc": self.fc.popen.pid})
+                                   "fc": self.fc.popen.pid}, csv_path=out / "memory.csv")
         self._flight_start = time.perf_counter()
         self._last_advance = time.monotonic()
 
@@ -271,7 +271,6 @@ class Chain:
             return self._result
         if self.memory is not None:
             self.memory.sample(self.t_s, force=True)  # the last, before they stop
-            self.memory.write_csv(self.out / "memory.csv")
         codes = {c.name: (c.stop(), c.group) for c in self._children}
         for thing in self._closables:
             thing.close()

@@ -36,10 +36,13 @@ def rss_mb(pid: int | str) -> float | None:
 
 
 class MemoryWatch:
-    """RSS samples of named processes at simulated times, one per interval_s."""
+    """RSS samples of named processes at simulated times, one per interval_s, each also
+    appended to csv_path as it is taken (so a run that dies leaves what it measured)."""
 
-    def __init__(self, pids: dict[str, int], interval_s: float = SAMPLE_S):
+    def __init__(self, pids: dict[str, int], interval_s: float = SAMPLE_S,
+                 csv_path: Path | None = None):
         self.pids = dict(pids)
+        self.csv_path = csv_path
         self.interval_s = interval_s
         self.times_s: list[float] = []
         self.rss: dict[str, list[float]] = {name: [] for name in pids}
@@ -56,6 +59,8 @@ class MemoryWatch:
         for name, pid in self.pids.items():
             value = rss_mb(pid)
             self.rss[name].append(np.nan if value is None else value)
+        if self.csv_path is not None:
+            self._append_row(len(self.times_s) == 1)
 
     def growth_mb_per_h(self, name: str, warm_up_s: float) -> float | None:
         t, rss = np.array(self.times_s), np.array(self.rss[name])
@@ -81,12 +86,13 @@ class MemoryWatch:
                 "growth_mb_per_h": self.growth_mb_per_h(name, warm_up)}
         return out
 
-    def write_csv(self, path: Path) -> None:
-        with open(path, "w", newline="") as f:
+    def _append_row(self, first: bool) -> None:
+        with open(self.csv_path, "w" if first else "a", newline="") as f:
             writer = csv.writer(f)
-            writer.writerow(["t_s", *(f"{name}_rss_mb" for name in self.rss)])
-            for k, t in enumerate(self.times_s):
-                writer.writerow([f"{t:.1f}", *(f"{self.rss[n][k]:.2f}" for n in self.rss)])
+            if first:
+                writer.writerow(["t_s", *(f"{name}_rss_mb" for name in self.rss)])
+            writer.writerow([f"{self.times_s[-1]:.1f}",
+                             *(f"{values[-1]:.2f}" for values in self.rss.values())])
 
 
 @contextmanager
