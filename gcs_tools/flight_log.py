@@ -32,6 +32,8 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
+from .mcap_index_spool import spool_chunk_indexes
+
 PROFILE = "autogyro-sitl"
 FLUSH_WALL_S = 1.0
 FLUSH_SIM_NS = 1_000_000_000
@@ -92,6 +94,7 @@ class FlightLog:
         self.part = part
         self._file = open(part, "wb")
         self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+        self._index_spool = spool_chunk_indexes(self._writer, part.parent)  # flat memory
         self._writer.start(profile=PROFILE, library="autogyro-sitl flight_log")
         for name, data in self._metadata.items():
             self._writer.add_metadata(name, data)
@@ -157,6 +160,7 @@ class FlightLog:
 
     def _finish_part(self, name: Path) -> None:
         self._writer.finish()
+        self._index_spool.close()
         self._file.close()
         os.replace(self.part, name)
         self.files.append(name)

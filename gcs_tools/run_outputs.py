@@ -128,6 +128,16 @@ def _report_check(check: dict) -> None:
         print(f"{'PASS' if check['passed'] else 'FAIL'}  {window} = {check['value']:.4g}")
 
 
+def _report_memory(memory: dict | None) -> None:
+    """Each process's growth per simulated hour, once the run was long enough to fit one."""
+    processes = (memory or {}).get("processes", {})
+    if not processes or any(p["growth_mb_per_h"] is None for p in processes.values()):
+        return
+    figures = ", ".join(f"{name} {p['growth_mb_per_h']:+.2f} (max {p['rss_max_mb']:.0f})"
+                        for name, p in processes.items())
+    print(f"memory growth per simulated hour after {memory['warm_up_s']:.0f} s, MB: {figures}")
+
+
 def report(summary: dict, out: Path) -> None:
     """The run's result on stdout: station events, every check, the failure, the outcome, the
     speed."""
@@ -145,5 +155,6 @@ def report(summary: dict, out: Path) -> None:
         e = chain["estimator_error_deg"]
         print(f"estimator RMS error: xi {e['xi_deg']['rms']:.4f}, beta {e['beta_deg']['rms']:.4f},"
               f" chi {e['chi_deg']['rms']:.4f} deg over {e['samples']} samples")
+    _report_memory((chain or {}).get("memory"))
     print(f"{summary.get('duration_s', 0.0):.0f} s simulated in {summary['wall_time_s']:.1f} s "
           f"({summary.get('real_time_factor', 0.0):.1f}x real time); results in {out}/")

@@ -1,0 +1,82 @@
+"""The suite's soak: scenarios/soak.toml cut to half a simulated hour (the pitch reference
+stepping every five minutes instead of every hour), flown through the whole chain at --speed
+max in lockstep. Every process's memory, sampled each simulated minute, must stay flat after
+the warm-up, and the post-run analysis must stay small. This is a leak detector with a coarse
+bound: the six-hour soak documented in docs/reliability.md measures the growth itself."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from tests.sitl_harness import ROOT, autogyro
+
+pytestmark = pytest.mark.slow  # ~6 min of wall time on two cores
+SOAK_S = 1800
+STEP_EVERY_S = 300
+LEAK_MB_PER_H = 8.0  # a leak of a few hundred bytes per control period passes this
+ANALYSIS_MB = 100.0  # loading the whole half-hour log into arrays took about twice this
+PROCESSES = ("station", "sitl", "fc")
+
+
+def cut_soak(path) -> None:
+    """soak.toml flown for SOAK_S with a step every STEP_EVERY_S and its checks cut to fit."""
+    text = (ROOT / "scenarios" / "soak.toml").read_text()
+    head = text[:text.index("[[actions]]")]
+    head = re.sub(r"^duration_s = .*$", f"duration_s = {SOAK_S}", head, flags=re.M)
+    actions = "".join(f"[[actions]]\nt_s = {t}\nbeta_ref_deg = {5.0 if i % 2 == 0 else 4.5}\n\n"
+                      for i, t in enumerate(range(STEP_EVERY_S, SOAK_S, STEP_EVERY_S)))
+    checks = (f'[[checks]]\nname = "beta holds the reference at the end"\n'
+              f'signal = "beta_error_deg"\nstat = "mean_abs"\nfrom_s = {SOAK_S - 100}\n'
+              f'to_s = {SOAK_S}\nmax = 0.05\n\n'
+              f'[[checks]]\nname = "roll stays small"\nsignal = "xi_deg"\nstat = "max_abs"\n'
+              f'from_s = 200\nto_s = {SOAK_S}\nmax = 0.5\n')
+    path.write_text(head + actions + checks)
+
+
+@pytest.fixture(scope="module")
+def soak(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("soak")
+    cut_soak(folder / "soak_cut.toml")
+    done = autogyro("run", str(folder / "soak_cut.toml"), "--out", str(folder / "run"),
+                    timeout=1800)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return json.loads((folder / "run" / "summary.json").read_text()), folder / "run", done.stdout
+
+
+def test_the_soak_flies_and_passes(soak):
+    summary, _, _ = soak
+    assert summary["passed"] and summary["failure"] is None, summary["checks"]
+    assert summary["duration_s"] == pytest.approx(SOAK_S, abs=1.0)
+
+
+def test_memory_is_sampled_every_simulated_minute(soak):
+    _, out, _ = soak
+    rows = list(csv.DictReader((out / "memory.csv").open()))
+    times = np.array([float(r["t_s"]) for r in rows])
+    assert abs(len(rows) - (SOAK_S / 60 + 1)) <= 2
+    assert np.all(np.diff(times) > 0) and times[-1] >= SOAK_S - 1.0
+    for name in PROCESSES:
+        rss = np.array([float(r[f"{name}_rss_mb"]) for r in rows])
+        assert np.all(np.isfinite(rss)) and np.all(rss > 20.0), name
+
+
+def test_no_process_grows_after_the_warm_up(soak):
+    memory = soak[0]["chain"]["memory"]
+    assert memory["samples"] >= SOAK_S / 60 and memory["warm_up_s"] == pytest.approx(450.0)
+    for name in PROCESSES:
+        figures = memory["processes"][name]
+        growth = figures["growth_mb_per_h"]
+        assert growth is not None and math.isfinite(growth), name
+        assert growth < LEAK_MB_PER_H, (name, figures)
+    assert "memory growth per simulated hour after 450 s" in soak[2]  # told, not only filed
+
+
+def test_the_analysis_stays_small(soak):
+    analysis = soak[0]["analysis_memory_mb"]
+    assert 0.0 <= analysis["peak_above_before_mb"] < ANALYSIS_MB, analysis
