@@ -62,7 +62,7 @@ def _analysed(scenario: Scenario, out: Path, result: ChainResult) -> tuple[dict,
         if series.truth_samples >= 2:
             spool.write_npz(out / "timeseries.npz")
         summary = verdict.summary(result.sitl_stats.get("diverged"))
-    summary["analysis_memory_mb"] = memory or None  # the runner's RSS, and its peak in here
+    summary["analysis_memory_mb"] = memory or None  # the runner's RSS and peak (+ figures')
     return summary, series
 
 
@@ -113,10 +113,26 @@ def write_outputs(summary: dict, out: Path, series: dict | None, title: str,
                   estimate: dict | None = None) -> dict:
     """Sets the outcome, writes summary.json and draws the figures; returns the summary."""
     summary["outcome"] = outcome(summary)
-    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+    _write_summary(summary, out)  # first: figures that fail to draw lose nothing
     if series is not None and series["t_s"].size > 1:
-        draw_figures(series, out, title, estimate)
+        with peak_rss_mb() as drawing:
+            draw_figures(series, out, title, estimate)
+        if summary.get("analysis_memory_mb") and drawing:
+            _add_drawing_peak(summary["analysis_memory_mb"], drawing["peak_mb"])
+            _write_summary(summary, out)
     return summary
+
+
+def _write_summary(summary: dict, out: Path) -> None:
+    (out / "summary.json").write_text(json.dumps(json_safe(summary), indent=2) + "\n")
+
+
+def _add_drawing_peak(memory: dict, drawing_peak_mb: float) -> None:
+    """The analysis' peak (MB) becomes that of the log's pass and the figures together."""
+    memory["log_pass_peak_mb"] = memory["peak_mb"]
+    memory["figures_peak_mb"] = drawing_peak_mb
+    memory["peak_mb"] = max(memory["peak_mb"], drawing_peak_mb)
+    memory["peak_above_before_mb"] = memory["peak_mb"] - memory["rss_before_mb"]
 
 
 def _report_check(check: dict) -> None:

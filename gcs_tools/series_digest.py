@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-MAX_POINTS = 50_000  # per signal in a figure: an envelope of MAX_POINTS / 2 buckets beyond it
+MAX_POINTS = 20_000  # per signal in a figure (a 2000-px plot draws < 4000): reached after
+# 2000 s at 10 Hz, so the figures of an hour and of a day cost the same; beyond, an envelope
 TAIL_S = 250.0  # kept at full resolution: the figures' zooms show the last 200 s at most
 SPOOL_BLOCK_BYTES = 1 << 22
 

@@ -65,4 +65,7 @@ def pytest_sessionfinish(session):
     if path and _RECORDER.rows:
         from pathlib import Path
 
-        Path(path).write_text(_RECORDER.markdown())
+        from tests.reliability import kept_part
+
+        old = Path(path).read_text() if Path(path).exists() else ""
+        Path(path).write_text(_RECORDER.markdown(kept_part(old)))

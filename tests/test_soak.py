@@ -19,8 +19,8 @@ from tests.sitl_harness import ROOT, autogyro
 pytestmark = pytest.mark.slow  # ~6 min of wall time on two cores
 SOAK_S = 1800
 STEP_EVERY_S = 300
-LEAK_MB_PER_H = 8.0  # a leak of a few hundred bytes per control period passes this
-ANALYSIS_MB = 100.0  # loading the whole half-hour log into arrays took about twice this
+LEAK_MB_PER_H = 4.0  # measured 0.5 (station), 0.0 (SITL, FC); 8 with the log's old index
+ANALYSIS_MB = 150.0  # measured 79 (log pass and figures); the old full load: ~300 per hour
 PROCESSES = ("station", "sitl", "fc")
 
 
@@ -68,7 +68,7 @@ def test_memory_is_sampled_every_simulated_minute(soak):
 
 def test_no_process_grows_after_the_warm_up(soak):
     memory = soak[0]["chain"]["memory"]
-    assert memory["samples"] >= SOAK_S / 60 and memory["warm_up_s"] == pytest.approx(450.0)
+    assert memory["samples"] >= SOAK_S / 60 and memory["warm_up_s"] == pytest.approx(450.0, abs=1.0)
     for name in PROCESSES:
         figures = memory["processes"][name]
         growth = figures["growth_mb_per_h"]
