@@ -5,6 +5,7 @@ each sample to memory.csv as it is taken, and keep to its interval."""
 from __future__ import annotations
 
 import csv
+import mmap
 import os
 import sys
 
@@ -17,13 +18,24 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/p
 MB = 1 << 20
 
 
+def resident_block(size_b: int) -> mmap.mmap:
+    """size_b bytes of fresh anonymous memory, every page written, so resident. Not from
+    malloc: in a long test session its heap holds freed pages that are already resident, and
+    a numpy array there would not grow the RSS at all."""
+    block = mmap.mmap(-1, max(size_b, 1))
+    for offset in range(0, len(block), mmap.PAGESIZE):
+        block[offset] = 1
+    return block
+
+
 def grown_watch(tmp_path, mb_per_sample: float, samples: int = 11):
     """A watch on this process sampled once a simulated minute while the test holds
-    mb_per_sample more memory at each sample (pages touched, so resident)."""
+    mb_per_sample more memory at each sample."""
     watch = MemoryWatch({"me": os.getpid()}, interval_s=60.0, csv_path=tmp_path / "memory.csv")
     held = []
     for minute in range(samples):
-        held.append(np.ones(int(mb_per_sample * MB) // 8))
+        if mb_per_sample > 0:
+            held.append(resident_block(int(mb_per_sample * MB)))
         watch.sample(60.0 * minute)
     return watch, held
 
@@ -74,6 +86,5 @@ def test_growth_needs_three_samples_after_the_warm_up(tmp_path):
 
 def test_peak_rss_sees_a_short_lived_allocation():
     with peak_rss_mb() as figures:
-        block = np.ones(64 * MB // 8)
-        del block
+        resident_block(64 * MB).close()
     assert figures["peak_above_before_mb"] == pytest.approx(64.0, rel=0.25)
