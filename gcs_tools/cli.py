@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
+import signal
 import sys
 
 from gcs_tools.errors import UsageError
@@ -92,6 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID`: where a run that seems stuck is
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     try:
         return args.run(args)
     except (ParameterError, DivergenceError, ScenarioError, TrimError, UsageError,

@@ -44,3 +44,23 @@ def test_ctrl_c_offline(tmp_path):
         assert 72.0 <= checks[name]["flown_to_s"] < 120.0
     assert out.count("NOT REACHED") == 2 and "FAIL" not in out
     assert (tmp_path / "attitude_control.png").stat().st_size > 1000
+
+
+def test_sigusr1_prints_the_stacks_and_the_run_goes_on(tmp_path):
+    """`kill -USR1 PID` on a run that seems stuck: every thread's stack on stderr, and the run
+    flies on to its end as if nothing had happened (the README's words)."""
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "run",
+                             str(ROOT / "scenarios" / "smoke.toml"), "--offline", "--out",
+                             str(tmp_path)], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if re.match(r"\s+(\d+)/120 s", line) and not line.strip().startswith("0/"):
+            break
+    proc.send_signal(signal.SIGUSR1)
+    out, err = proc.communicate(timeout=300)
+    err = "".join(seen) + err
+    assert proc.returncode == 0, out + err
+    assert "(most recent call first)" in err and "gcs_tools/offline.py" in err, err
+    assert json.loads((tmp_path / "summary.json").read_text())["passed"] is True

@@ -273,8 +273,13 @@ class Workspace:
             try:
                 started.proc.wait(timeout_s)
             except subprocess.TimeoutExpired:
+                os.killpg(started.proc.pid, signal.SIGUSR1)  # autogyro prints its stacks
+                time.sleep(3.0)
                 os.killpg(started.proc.pid, signal.SIGKILL)
                 started.proc.wait()
+                started.outputs[1].seek(0, os.SEEK_END)
+                started.outputs[1].write(f"\n[the test: still running {timeout_s:g} s after the "
+                                         "block's next line; its stacks above; SIGKILL]\n")
             reaped.append((started, started.ran(self.root)))
         self.background = []
         return reaped
