@@ -92,10 +92,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stacks_on_sigusr1() -> None:
+    """`kill -USR1 PID` prints where a run that seems stuck is, on the process's own stderr
+    (fd 2: sys.stderr may be a capture without a file descriptor, as in a test)."""
+    if hasattr(signal, "SIGUSR1") and sys.__stderr__ is not None:
+        try:
+            faulthandler.register(signal.SIGUSR1, file=sys.__stderr__, all_threads=True)
+        except (OSError, ValueError, RuntimeError):  # no usable descriptor: no dump, no harm
+            pass
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    if hasattr(signal, "SIGUSR1"):  # `kill -USR1 PID`: where a run that seems stuck is
-        faulthandler.register(signal.SIGUSR1, all_threads=True)
+    _stacks_on_sigusr1()
     try:
         return args.run(args)
     except (ParameterError, DivergenceError, ScenarioError, TrimError, UsageError,
