@@ -8,6 +8,13 @@ import pytest
 from sitl.model.model import Model
 from sitl.model.params import VehicleParams
 
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    # A suite a script started in the background inherits SIGINT ignored (bash ignores it for
+    # its background jobs) and exec would pass that on to every process the tests start, so a
+    # test's Ctrl-C to a run would go unheard. A handler is reset to the default on exec, so
+    # the runs start as in a terminal.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 
 @pytest.fixture(scope="session")
 def params():
@@ -23,14 +30,6 @@ def model(params):
 def free_model(params):
     """Mechanics alone: no aerodynamics, no tether (brakes still act)."""
     return Model(params, aero=False, tether=False)
-
-
-if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
-    # A suite a script started in the background inherits SIGINT ignored (bash ignores it for
-    # its background jobs) and exec would pass that on to every process the tests start, so a
-    # test's Ctrl-C to a run would go unheard. A handler is reset to the default on exec, so
-    # the runs start as in a terminal.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(autouse=True, scope="module")

@@ -21,11 +21,16 @@ pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_ctrl_c_offline(tmp_path):
-    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "run",
+def smoke_offline(out: Path) -> subprocess.Popen:
+    """`autogyro run scenarios/smoke.toml --offline` (120 s), its output piped."""
+    return subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "run",
                              str(ROOT / "scenarios" / "smoke.toml"), "--offline", "--out",
-                             str(tmp_path)], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                             str(out)], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_ctrl_c_offline(tmp_path):
+    proc = smoke_offline(tmp_path)
     deadline = time.monotonic() + 600
     for line in proc.stderr:  # the progress lines, a tenth of the run apart
         flown = re.match(r"\s+(\d+)/120 s", line)
@@ -49,14 +54,12 @@ def test_ctrl_c_offline(tmp_path):
 def test_sigusr1_prints_the_stacks_and_the_run_goes_on(tmp_path):
     """`kill -USR1 PID` on a run that seems stuck: every thread's stack on stderr, and the run
     flies on to its end as if nothing had happened (the README's words)."""
-    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "run",
-                             str(ROOT / "scenarios" / "smoke.toml"), "--offline", "--out",
-                             str(tmp_path)], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = smoke_offline(tmp_path)
     seen = []
-    for line in proc.stderr:
+    for line in proc.stderr:  # until it is flying: a progress line past 0 s
         seen.append(line)
-        if re.match(r"\s+(\d+)/120 s", line) and not line.strip().startswith("0/"):
+        flown = re.match(r"\s+(\d+)/120 s", line)
+        if flown and int(flown.group(1)) > 0:
             break
     proc.send_signal(signal.SIGUSR1)
     out, err = proc.communicate(timeout=300)

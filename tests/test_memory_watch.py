@@ -22,7 +22,7 @@ def resident_block(size_b: int) -> mmap.mmap:
     """size_b bytes of fresh anonymous memory, every page written, so resident. Not from
     malloc: in a long test session its heap holds freed pages that are already resident, and
     a numpy array there would not grow the RSS at all."""
-    block = mmap.mmap(-1, max(size_b, 1))
+    block = mmap.mmap(-1, size_b)
     for offset in range(0, len(block), mmap.PAGESIZE):
         block[offset] = 1
     return block
