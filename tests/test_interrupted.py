@@ -29,13 +29,22 @@ def smoke_offline(out: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def read_until_flown(proc: subprocess.Popen, flown_s: int, timeout_s: float = 600) -> list[str]:
+    """Reads the run's stderr until a progress line (a tenth of the run apart) shows flown_s
+    simulated seconds flown, or timeout_s has passed; returns the lines read."""
+    deadline = time.monotonic() + timeout_s
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        flown = re.match(r"\s+(\d+)/120 s", line)
+        if (flown and int(flown.group(1)) >= flown_s) or time.monotonic() > deadline:
+            break
+    return seen
+
+
 def test_ctrl_c_offline(tmp_path):
     proc = smoke_offline(tmp_path)
-    deadline = time.monotonic() + 600
-    for line in proc.stderr:  # the progress lines, a tenth of the run apart
-        flown = re.match(r"\s+(\d+)/120 s", line)
-        if (flown and int(flown.group(1)) >= 72) or time.monotonic() > deadline:
-            break
+    read_until_flown(proc, 72)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, out + err
@@ -55,12 +64,7 @@ def test_sigusr1_prints_the_stacks_and_the_run_goes_on(tmp_path):
     """`kill -USR1 PID` on a run that seems stuck: every thread's stack on stderr, and the run
     flies on to its end as if nothing had happened (the README's words)."""
     proc = smoke_offline(tmp_path)
-    seen = []
-    for line in proc.stderr:  # until it is flying: a progress line past 0 s
-        seen.append(line)
-        flown = re.match(r"\s+(\d+)/120 s", line)
-        if flown and int(flown.group(1)) > 0:
-            break
+    seen = read_until_flown(proc, 1)  # flying: a progress line past 0 s
     proc.send_signal(signal.SIGUSR1)
     out, err = proc.communicate(timeout=300)
     err = "".join(seen) + err
