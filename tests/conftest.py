@@ -7,6 +7,7 @@ import pytest
 
 from sitl.model.model import Model
 from sitl.model.params import VehicleParams
+from sitl.model.states import representative_state
 
 if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
     # A suite a script started in the background inherits SIGINT ignored (bash ignores it for
@@ -55,6 +56,39 @@ _RECORDER = Recorder()
 def pytest_addoption(parser):
     parser.addoption("--reliability-report", metavar="FILE",
                      help="write the reliability table of the fault tests to FILE")
+
+
+def _distributed(config) -> bool:
+    """Whether this run hands its tests to pytest-xdist workers (`-n N`, N > 0)."""
+    return bool(getattr(config.option, "numprocesses", None))
+
+
+def pytest_configure(config):
+    if config.getoption("--reliability-report") and _distributed(config):
+        raise pytest.UsageError("--reliability-report gathers its rows in one process: "
+                                "run it without -n (or with -n 0)")
+
+
+# The modules that take minutes (--durations), first: with workers, a file is one unit of work
+# (--dist loadfile keeps a module's fixtures in one process), dealt in collection order, so a
+# long one dealt last would run on alone at the end.
+LONG_MODULES_FIRST = ("test_soak.py", "test_readme_commands.py", "test_link_faults.py",
+                      "test_sitl_process.py", "test_batch.py", "test_compat_mavsdk.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    if _distributed(config) or hasattr(config, "workerinput"):
+        rank = {name: i for i, name in enumerate(LONG_MODULES_FIRST)}
+        items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
+def pytest_sessionstart(session):
+    """With workers, compile the model once before they start (xdist starts them after this
+    hook): otherwise both compile at once, and a SITL started meanwhile compiles a third time,
+    which on two cores can outlast its ready timeout. Alone, the first test compiles it."""
+    if _distributed(session.config) and not hasattr(session.config, "workerinput"):
+        model = Model(VehicleParams())
+        model.advance(representative_state(), 0.0, 0.01, 1, np.zeros(4), model.default_wind)
 
 
 @pytest.fixture()

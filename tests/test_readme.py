@@ -23,8 +23,11 @@ def _code_lines() -> list[str]:
             for line in block.splitlines() if line.strip()]
 
 
+TEST_COMMAND_END = re.compile(r"-m pytest( -n \d+)?$")  # the whole suite, on workers or not
+
+
 def test_ci_runs_the_readmes_test_command_verbatim():
-    test_command = next(line for line in _code_lines() if line.endswith("-m pytest"))
+    test_command = next(line for line in _code_lines() if TEST_COMMAND_END.search(line))
     assert test_command in (ROOT / ".ci" / "run").read_text(encoding="utf-8")
 
 
@@ -33,7 +36,7 @@ def test_the_readmes_two_setup_commands_install_then_run():
     flagship = next(line for line in lines if line.startswith("python3 -m venv") and
                     "autogyro run" in line)
     assert "scenarios/paper_pitch_step.toml" in flagship
-    assert any(line.startswith("python3 -m venv") and line.endswith("-m pytest")
+    assert any(line.startswith("python3 -m venv") and TEST_COMMAND_END.search(line)
                for line in lines)
 
 
