@@ -59,7 +59,8 @@ def pytest_addoption(parser):
 
 
 def _distributed(config) -> bool:
-    """Whether this run hands its tests to pytest-xdist workers (`-n N`, N > 0)."""
+    """Whether this run hands its tests to pytest-xdist workers (`-n N`, N > 0). False in the
+    workers themselves: xdist clears their -n."""
     return bool(getattr(config.option, "numprocesses", None))
 
 
@@ -77,7 +78,7 @@ LONG_MODULES_FIRST = ("test_soak.py", "test_readme_commands.py", "test_link_faul
 
 
 def pytest_collection_modifyitems(config, items):
-    if _distributed(config) or hasattr(config, "workerinput"):
+    if hasattr(config, "workerinput"):  # the workers collect; their order is the one dealt
         rank = {name: i for i, name in enumerate(LONG_MODULES_FIRST)}
         items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
@@ -86,7 +87,7 @@ def pytest_sessionstart(session):
     """With workers, compile the model once before they start (xdist starts them after this
     hook): otherwise both compile at once, and a SITL started meanwhile compiles a third time,
     which on two cores can outlast its ready timeout. Alone, the first test compiles it."""
-    if _distributed(session.config) and not hasattr(session.config, "workerinput"):
+    if _distributed(session.config):
         model = Model(VehicleParams())
         model.advance(representative_state(), 0.0, 0.01, 1, np.zeros(4), model.default_wind)
 
