@@ -291,6 +291,8 @@ class FlightController:
         self.time_usec = t
         clock = self.clock
         clock.lap("other messages")
+        self._answer(t)
+        clock.lap("reply")
         if _finite_sensor(msg):
             self._observe(msg, t * 1e-6)
             clock.lap("sensor health")
@@ -309,11 +311,16 @@ class FlightController:
             while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
                 self.next_control_usec += period
         clock.lap("control")
-        brakes = self.u if self.armed else np.zeros(4)
-        self.reply = encode_controls(self.hil.mav, t, brakes, armed=self.armed)
-        self.hil.send(self.reply)
-        clock.lap("reply")
         clock.step()
+
+    def _answer(self, t_usec: int) -> None:
+        """The answer to the sample of t_usec goes out before the filter and the control law
+        work on it, with the torques of the last control tick: the SITL integrates while they
+        run, and a tick's new torques go out with the next answer (docs/interfaces.md,
+        Lockstep: the flight controller's side)."""
+        brakes = self.u if self.armed else np.zeros(4)
+        self.reply = encode_controls(self.hil.mav, t_usec, brakes, armed=self.armed)
+        self.hil.send(self.reply)
 
     def _restart_estimator(self, gap_s: float, why: str = "") -> None:
         """After a gap the filter's state is stale: start it again, hold the torques meanwhile."""
