@@ -75,7 +75,7 @@ class LinkCounters:
 
 
 class MavlinkEndpoint:
-    """One UDP socket, one MAVLink codec. `peer` is the last address a valid frame came from."""
+    """One UDP socket, one MAVLink codec; `remote`, if set, is where send() goes by default."""
 
     def __init__(self, *, bind_port: int | None = None, bind_host: str = LOOPBACK,
                  remote: tuple[str, int] | None = None, system_id: int = 1,
@@ -94,7 +94,6 @@ class MavlinkEndpoint:
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.mav.robust_parsing = True
         self.remote = remote
-        self.peer: tuple[str, int] | None = None
         self.counters = LinkCounters()
         self.clock = None  # a StepClock: receive() laps "wait" and "receive and parse" on it
 
@@ -110,8 +109,9 @@ class MavlinkEndpoint:
         return buf
 
     def send(self, msg, address: tuple[str, int] | None = None) -> bytes | None:
-        """Packs and sends msg to `address`, else the remote, else the last peer; returns bytes."""
-        target = address or self.remote or self.peer
+        """Packs and sends msg to `address`, else the remote; returns the bytes (None if there
+        is nowhere to send)."""
+        target = address or self.remote
         if target is None:
             return None
         buf = self.pack(msg)
@@ -133,14 +133,7 @@ class MavlinkEndpoint:
         a UDP round trip of 33 us blocking vs 8 us spinning), which is what lockstep pays for
         every step. Returns a list of (message, source address, raw datagram) tuples.
         """
-        if spin_s > 0.0 and not self._spin_until_readable(min(spin_s, timeout_s)):
-            timeout_s -= spin_s
-            if timeout_s <= 0.0:
-                return []
-        ready, _, _ = select.select([self.sock], [], [], max(0.0, timeout_s))
-        if self.clock is not None:
-            self.clock.lap("wait")
-        if not ready:
+        if not self._wait_readable(timeout_s, spin_s):
             return []
         messages = []
         while True:
@@ -154,6 +147,20 @@ class MavlinkEndpoint:
         if self.clock is not None:
             self.clock.lap("receive and parse")
         return messages
+
+    def _wait_readable(self, timeout_s: float, spin_s: float) -> bool:
+        """Waits (spinning first for spin_s) until a datagram is there, at most timeout_s.
+        Without a timeout it does not ask the kernel first: the socket does not block, so
+        reading an empty one costs what asking would (one system call less per answer)."""
+        readable = timeout_s <= 0.0 and spin_s <= 0.0
+        if not readable and spin_s > 0.0:
+            readable = self._spin_until_readable(min(spin_s, timeout_s))
+            timeout_s -= spin_s
+        if not readable and timeout_s > 0.0:
+            readable = bool(select.select([self.sock], [], [], timeout_s)[0])
+        if self.clock is not None:
+            self.clock.lap("wait")
+        return readable
 
     def _spin_until_readable(self, seconds: float) -> bool:
         end = time.perf_counter() + seconds
