@@ -22,6 +22,9 @@ from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 from .identity import LOOPBACK  # noqa: E402
 
 MAX_DATAGRAM = 65535
+#: gives the calling process's core to another runnable one, if any (POSIX sched_yield;
+#: where there is none a spin simply spins)
+yield_core = getattr(os, "sched_yield", lambda: None)
 
 
 class PortInUseError(RuntimeError):
@@ -131,7 +134,10 @@ class MavlinkEndpoint:
         spin_s > 0 polls without sleeping for that long first: a process woken from select on
         an idle core answers several times slower than one that never slept (measured here:
         a UDP round trip of 33 us blocking vs 8 us spinning), which is what lockstep pays for
-        every step. Returns a list of (message, source address, raw datagram) tuples.
+        every step. Between polls the spin yields its core (sched_yield): on a machine with
+        more runnable processes than cores it must not hold a core another process needs (two
+        chains at once flew a third faster so). Returns a list of (message, source address, raw
+        datagram) tuples.
         """
         if not self._wait_readable(timeout_s, spin_s):
             return []
@@ -167,6 +173,7 @@ class MavlinkEndpoint:
         while time.perf_counter() < end:
             if select.select([self.sock], [], [], 0.0)[0]:
                 return True
+            yield_core()
         return False
 
     def _parse(self, data: bytes) -> list:

@@ -42,7 +42,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, yield_core
 from mavlink_io.hil import (
     decode_controls,
     hil_gps,
@@ -451,15 +451,17 @@ class Sitl:
     def _poll(self, timeout_s: float, time_usec: int):
         """Handles whatever arrives on both sockets within timeout_s; returns matching controls.
 
-        At --speed max it polls without sleeping for up to SPIN_S first (see
-        MavlinkEndpoint.receive); paced, it blocks (spinning was measured to cost more CPU
-        than it saves at --speed 1)."""
+        At --speed max it polls without sleeping for up to SPIN_S first, yielding the core
+        between polls (see MavlinkEndpoint.receive); paced, it blocks (spinning was measured
+        to cost more CPU than it saves at --speed 1)."""
         socks = [self.hil.sock, self.truth_link.sock]
         spin = SPIN_S if self.options.speed is None else 0.0
         ready = []
         end = time.perf_counter() + min(spin, timeout_s)
         while not ready and time.perf_counter() < end:
             ready = select.select(socks, [], [], 0.0)[0]
+            if not ready:
+                yield_core()
         if not ready:
             ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - spin))
         if self.truth_link.sock in ready:  # SIM_*: the wind field reads them
