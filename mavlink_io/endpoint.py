@@ -27,6 +27,18 @@ MAX_DATAGRAM = 65535
 yield_core = getattr(os, "sched_yield", lambda: None)
 
 
+def spin_until_readable(socks: list, seconds: float) -> list:
+    """The sockets of `socks` readable within `seconds`, polled without sleeping, the core
+    yielded between polls; [] if none became readable."""
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        ready = select.select(socks, [], [], 0.0)[0]
+        if ready:
+            return ready
+        yield_core()
+    return []
+
+
 class PortInUseError(RuntimeError):
     """A UDP port this process must bind is taken by another process."""
 
@@ -160,21 +172,13 @@ class MavlinkEndpoint:
         reading an empty one costs what asking would (one system call less per answer)."""
         readable = timeout_s <= 0.0 and spin_s <= 0.0
         if not readable and spin_s > 0.0:
-            readable = self._spin_until_readable(min(spin_s, timeout_s))
+            readable = bool(spin_until_readable([self.sock], min(spin_s, timeout_s)))
             timeout_s -= spin_s
         if not readable and timeout_s > 0.0:
             readable = bool(select.select([self.sock], [], [], timeout_s)[0])
         if self.clock is not None:
             self.clock.lap("wait")
         return readable
-
-    def _spin_until_readable(self, seconds: float) -> bool:
-        end = time.perf_counter() + seconds
-        while time.perf_counter() < end:
-            if select.select([self.sock], [], [], 0.0)[0]:
-                return True
-            yield_core()
-        return False
 
     def _parse(self, data: bytes) -> list:
         """The frames of one datagram. UDP keeps message boundaries, so the parser starts

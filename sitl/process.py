@@ -42,7 +42,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink, yield_core
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink, spin_until_readable
 from mavlink_io.hil import (
     decode_controls,
     hil_gps,
@@ -456,12 +456,7 @@ class Sitl:
         to cost more CPU than it saves at --speed 1)."""
         socks = [self.hil.sock, self.truth_link.sock]
         spin = SPIN_S if self.options.speed is None else 0.0
-        ready = []
-        end = time.perf_counter() + min(spin, timeout_s)
-        while not ready and time.perf_counter() < end:
-            ready = select.select(socks, [], [], 0.0)[0]
-            if not ready:
-                yield_core()
+        ready = spin_until_readable(socks, min(spin, timeout_s))
         if not ready:
             ready, _, _ = select.select(socks, [], [], max(0.0, timeout_s - spin))
         if self.truth_link.sock in ready:  # SIM_*: the wind field reads them
