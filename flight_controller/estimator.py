@@ -86,35 +86,34 @@ def _euler_rate_jacobian(roll, pitch, omega) -> np.ndarray:
     cr, sr = math.cos(roll), math.sin(roll)
     tp, cp, sp = math.tan(pitch), math.cos(pitch), math.sin(pitch)
     s = sr * q + cr * r
-    d_roll = np.array([(cr * q - sr * r) * tp, -sr * q - cr * r, (cr * q - sr * r) / cp])
-    d_pitch = np.array([s / cp ** 2, 0.0, s * sp / cp ** 2])
-    return np.column_stack([d_roll, d_pitch])
+    u = cr * q - sr * r
+    return np.array([[u * tp, s / cp ** 2], [-sr * q - cr * r, 0.0], [u / cp, s * sp / cp ** 2]])
 
 
-def rotation_derivatives(roll, pitch, yaw) -> tuple[np.ndarray, ...]:
-    """dR/droll, dR/dpitch, dR/dyaw of R = rotation_frd_from_ned = Rx(roll) Ry(pitch)
-    Rz(yaw), in closed form (each row of R differentiated)."""
+def rotation_derivatives(roll, pitch, yaw) -> np.ndarray:
+    """(dR/droll, dR/dpitch, dR/dyaw) as one (3, 3, 3) array, of R = rotation_frd_from_ned =
+    Rx(roll) Ry(pitch) Rz(yaw), in closed form (each row of R differentiated)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
     r0 = (cp * cy, cp * sy, -sp)
     r1 = (sr * sp * cy - cr * sy, sr * sp * sy + cr * cy, sr * cp)
     r2 = (cr * sp * cy + sr * sy, cr * sp * sy - sr * cy, cr * cp)
-    d_roll = np.array([(0.0, 0.0, 0.0), r2, (-r1[0], -r1[1], -r1[2])])
-    d_pitch = np.array([(-sp * cy, -sp * sy, -cp), (sr * r0[0], sr * r0[1], sr * r0[2]),
-                        (cr * r0[0], cr * r0[1], cr * r0[2])])
-    d_yaw = np.array([(-r0[1], r0[0], 0.0), (-r1[1], r1[0], 0.0), (-r2[1], r2[0], 0.0)])
-    return d_roll, d_pitch, d_yaw
+    d_roll = ((0.0, 0.0, 0.0), r2, (-r1[0], -r1[1], -r1[2]))
+    d_pitch = ((-sp * cy, -sp * sy, -cp), (sr * r0[0], sr * r0[1], sr * r0[2]),
+               (cr * r0[0], cr * r0[1], cr * r0[2]))
+    d_yaw = ((-r0[1], r0[0], 0.0), (-r1[1], r1[0], 0.0), (-r2[1], r2[0], 0.0))
+    return np.array((d_roll, d_pitch, d_yaw))
 
 
 def _rotated_jacobian(angles, f) -> np.ndarray:
-    """d(R(angles)^T f)/d(angles), (3, 3)."""
-    return np.column_stack([d.T @ f for d in rotation_derivatives(*angles)])
+    """d(R(angles)^T f)/d(angles), (3, 3): column k is dR/dangle_k^T f."""
+    return (np.asarray(f, dtype=float) @ rotation_derivatives(*angles)).T
 
 
 def _rotation_jacobian(angles, v) -> np.ndarray:
-    """d(R(angles) v)/d(angles), (3, 3)."""
-    return np.column_stack([d @ v for d in rotation_derivatives(*angles)])
+    """d(R(angles) v)/d(angles), (3, 3): column k is dR/dangle_k v."""
+    return (rotation_derivatives(*angles) @ np.asarray(v, dtype=float)).T
 
 
 def _wrap(angle: float) -> float:
@@ -145,6 +144,8 @@ class NavigationEkf:
                      + [0.0] * 3 + [p.gyro_bias_random_walk_rad_s_rts ** 2] * 3
                      + [p.accel_bias_random_walk_m_s2_rts ** 2] * 3),
             np.array([0.0] * 6 + [accel_density_sq / 3.0] * 3 + [0.0] * 6))
+        self._identity3 = np.eye(3)
+        self._earth_field = np.asarray(p.earth_field_ned_gauss, dtype=float)
         self.last_innovation: dict[str, np.ndarray] = {}
         self.last_innovation_cov: dict[str, np.ndarray] = {}
 
@@ -200,29 +201,32 @@ class NavigationEkf:
         self.rates_frd = rates
 
     def predict(self, gyro_frd, accel_frd, dt: float) -> None:
-        """Strapdown propagation by one IMU sample, with its analytic Jacobian."""
+        """Strapdown propagation over dt with a rate and a specific force, and the covariance
+        through the analytic Jacobian F: P <- F P F^T + Q. (Written for few NumPy calls: on
+        3-vectors each call costs more than its arithmetic, and this runs 100 times a second.)"""
         x = self.kf.x
-        roll, pitch = x[0], x[1]
+        roll, pitch, yaw = x[ATTITUDE].tolist()
         w = np.asarray(gyro_frd, dtype=float) - x[BIAS]
         self.rates_frd = w
         f = np.asarray(accel_frd, dtype=float) - x[ACCEL_BIAS]
         rates_matrix = _euler_rate_matrix(roll, pitch)
-        rot_t = rotation_frd_from_ned(*x[ATTITUDE]).T
-        accel_ned = rot_t @ f + np.array([0.0, 0.0, self.params.gravity_m_s2])
+        rot_t = rotation_frd_from_ned(roll, pitch, yaw).T
+        accel_ned = rot_t @ f
+        accel_ned[2] += self.params.gravity_m_s2
+        d_accel = _rotated_jacobian((roll, pitch, yaw), f)  # d(R^T f)/d(roll, pitch, yaw)
         jac = np.eye(N_STATES)
         jac[ATTITUDE, 0:2] += _euler_rate_jacobian(roll, pitch, w) * dt
-        jac[ATTITUDE, BIAS] = -rates_matrix * dt
-        d_accel = _rotated_jacobian(x[ATTITUDE], f)  # d(R^T f)/d(roll, pitch, yaw)
+        jac[ATTITUDE, BIAS] = rates_matrix * -dt
         jac[VELOCITY, ATTITUDE] = d_accel * dt
-        jac[VELOCITY, ACCEL_BIAS] = -rot_t * dt
-        jac[POSITION, VELOCITY] = np.eye(3) * dt
-        jac[POSITION, ATTITUDE] = 0.5 * d_accel * dt * dt
-        jac[POSITION, ACCEL_BIAS] = -0.5 * rot_t * dt * dt
+        jac[VELOCITY, ACCEL_BIAS] = rot_t * -dt
+        jac[POSITION, VELOCITY] = self._identity3 * dt
+        jac[POSITION, ATTITUDE] = d_accel * (0.5 * dt * dt)
+        jac[POSITION, ACCEL_BIAS] = rot_t * (-0.5 * dt * dt)
         new = x.copy()
-        new[ATTITUDE] = x[ATTITUDE] + rates_matrix @ w * dt
+        new[ATTITUDE] += rates_matrix @ w * dt
         new[2] = _wrap(new[2])
-        new[VELOCITY] = x[VELOCITY] + accel_ned * dt
-        new[POSITION] = x[POSITION] + x[VELOCITY] * dt + 0.5 * accel_ned * dt * dt
+        new[POSITION] += (x[VELOCITY] + accel_ned * (0.5 * dt)) * dt
+        new[VELOCITY] += accel_ned * dt
         self.kf.x = new
         self.kf.P = jac @ self.kf.P @ jac.T + self._process_noise(dt)
 
@@ -246,11 +250,11 @@ class NavigationEkf:
                  _selection(1, [8]), [self.params.baro_sigma_m])]
 
     def mag_parts(self, mag_frd) -> list[tuple]:
-        field = np.asarray(self.params.earth_field_ned_gauss)
+        field = self._earth_field
         jac = np.zeros((3, N_STATES))
-        jac[:, ATTITUDE] = _rotation_jacobian(self.kf.x[ATTITUDE], field)
+        jac[:, ATTITUDE] = _rotation_jacobian(self.kf.x[ATTITUDE].tolist(), field)
         return [("mag", np.asarray(mag_frd, dtype=float),
-                 lambda x: rotation_frd_from_ned(*x[ATTITUDE]) @ field, jac,
+                 lambda x: rotation_frd_from_ned(*x[ATTITUDE].tolist()) @ field, jac,
                  [self.params.mag_sigma_gauss] * 3)]
 
     def update_gps(self, position_ned, velocity_ned) -> None:
@@ -266,16 +270,19 @@ class NavigationEkf:
         """One filterpy EKF update with the parts' measurements stacked."""
         if not parts:
             return
-        z = np.concatenate([part[1] for part in parts])
-        jac = np.vstack([part[3] for part in parts])
-        sigmas = np.concatenate([part[4] for part in parts])
+        if len(parts) == 1:  # the magnetometer alone, at most ticks: nothing to stack
+            _, z, expected, jac, sigmas = parts[0]
+        else:
+            z = np.concatenate([part[1] for part in parts])
+            jac = np.vstack([part[3] for part in parts])
+            sigmas = [s for part in parts for s in part[4]]
 
-        def expected(x):
-            return np.concatenate([part[2](x) for part in parts])
+            def expected(x):
+                return np.concatenate([part[2](x) for part in parts])
 
         self.kf.update(z, lambda _x: jac, expected, R=np.diag(np.square(sigmas)))
         self.kf.x[2] = _wrap(self.kf.x[2])
-        y, cov = np.asarray(self.kf.y, dtype=float), np.asarray(self.kf.S, dtype=float)
+        y, cov = self.kf.y, self.kf.S
         start = 0
         for name, z_part, *_ in parts:
             end = start + len(z_part)

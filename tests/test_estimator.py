@@ -193,3 +193,31 @@ def test_accumulated_samples_propagate_as_their_mean():
     np.testing.assert_allclose(accumulated.kf.P, direct.kf.P, atol=1e-15)
     assert accumulated.pending_s == 0.0
     np.testing.assert_allclose(accumulated.rates_frd, samples[-1][0], atol=1e-12)
+
+
+def test_predict_is_strapdown_kinematics():
+    """One predict against an independent strapdown step (scipy's rotations): Euler rates
+    from the body rates, specific force rotated to NED plus gravity, position by the mean
+    velocity; the biases are subtracted first and stay."""
+    from scipy.spatial.transform import Rotation
+
+    ekf = NavigationEkf()
+    ekf.initialise([0.8, 0.05, -9.7], [0.24, -0.03, 0.39], [1.0, 2.0, -3.0], [0.3, -0.2, 0.1])
+    ekf.kf.x[9:] = [1e-3, -2e-3, 5e-4, 0.01, -0.02, 0.005]
+    x0 = ekf.kf.x.copy()
+    gyro, accel, dt = np.array([0.02, -0.01, 0.03]), np.array([0.7, 0.1, -9.6]), 0.01
+    ekf.predict(gyro, accel, dt)
+
+    roll, pitch, _ = x0[:3]
+    w = gyro - x0[9:12]
+    euler_rates = np.array([[1, math.sin(roll) * math.tan(pitch), math.cos(roll) * math.tan(pitch)],
+                            [0, math.cos(roll), -math.sin(roll)],
+                            [0, math.sin(roll) / math.cos(pitch), math.cos(roll) / math.cos(pitch)]
+                            ]) @ w
+    body_to_ned = Rotation.from_euler("ZYX", x0[2::-1])  # yaw, pitch, roll intrinsic
+    accel_ned = body_to_ned.apply(accel - x0[12:15]) + [0.0, 0.0, ekf.params.gravity_m_s2]
+    np.testing.assert_allclose(ekf.kf.x[:3], x0[:3] + euler_rates * dt, atol=1e-14)
+    np.testing.assert_allclose(ekf.kf.x[3:6], x0[3:6] + accel_ned * dt, atol=1e-12)
+    np.testing.assert_allclose(ekf.kf.x[6:9], x0[6:9] + (x0[3:6] + 0.5 * accel_ned * dt) * dt,
+                               atol=1e-12)
+    np.testing.assert_array_equal(ekf.kf.x[9:], x0[9:])
