@@ -362,9 +362,9 @@ class Sitl:
         beat = self.truth.t_s + 1e-9 >= self._next_hil_heartbeat
         if beat and self.trim_brakes_nm is not None:  # before the sensors: control starts there
             packets.extend(m.pack(mav) for m in trim_brakes(mav, time_usec, self.trim_brakes_nm))
-        packets.append(hil_sensor(mav, time_usec, values, frame.fields_updated).pack(mav))
-        if frame.gps is not None:
+        if frame.gps is not None:  # before the sensors: the fix is fused at its own sample
             packets.append(hil_gps(mav, time_usec, frame.gps).pack(mav))
+        packets.append(hil_sensor(mav, time_usec, values, frame.fields_updated).pack(mav))
         t = self.truth.t_s
         if t + 1e-9 >= self._next_quaternion:
             self._next_quaternion = t + 1.0 / TRUTH_QUATERNION_HZ

@@ -167,16 +167,21 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     fc.send(fc.mav.heartbeat_encode(18, 8, 0, 0, 4))
     seen = {}
     sensors = []
+    gps_orders = []  # per datagram carrying a fix: HIL_GPS came before HIL_SENSOR
     while sitl.poll() is None:
-        for msg, _, _ in fc.receive(0.05):
+        datagrams = {}
+        for msg, _, data in fc.receive(0.05):
             kind = msg.get_type()
             seen[kind] = seen.get(kind, 0) + 1
+            datagrams.setdefault(id(data), []).append(kind)
             if kind == "HIL_SENSOR":
                 sensors.append(msg)
                 bad = [0.5, -2.0, float("nan"), -0.5] if len(sensors) % 2 else [-0.4, 0, 0, 0]
                 fc.send(encode_controls(fc.mav, msg.time_usec, bad))
             if kind == "HEARTBEAT":
                 assert msg.get_srcComponent() != 1
+        gps_orders += [kinds.index("HIL_GPS") < kinds.index("HIL_SENSOR")
+                       for kinds in datagrams.values() if "HIL_GPS" in kinds]
     gcs.collect(0.5)
     texts = gcs.texts
     fc.close()
@@ -185,6 +190,7 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     assert code == 0, err
     result = json.loads(stats.read_text())
     assert seen["HIL_SENSOR"] >= 250 and seen.get("HIL_GPS", 0) >= 10
+    assert len(gps_orders) >= 10 and all(gps_orders)  # a fix is fused at its own sample
     assert seen.get("HIL_STATE_QUATERNION", 0) >= 50 and seen.get("HEARTBEAT", 0) >= 1
     times = [m.time_usec for m in sensors]
     assert times[:3] == [0, 4000, 8000]  # simulation time, 250 Hz
