@@ -28,7 +28,8 @@ async def _session(port: int) -> dict:
         system = await sdk.first_autopilot(timeout_s=20.0)
         assert system is not None, "MAVSDK found no autopilot"
         async for euler in TelemetryAsync(system).subscribe_attitude_euler():  # noqa: B007
-            break
+            if euler.timestamp_us >= SETTLED_US:
+                break
         param = ParamAsync(system)
         before = await param.get_param_float("KP_BETA")
         await param.set_param_float("KP_BETA", 97.0)
@@ -39,6 +40,9 @@ async def _session(port: int) -> dict:
         await asyncio.sleep(2.0)
         return {"pitch_deg": euler.pitch_deg, "roll_deg": euler.roll_deg, "before": before,
                 "after": after}
+
+
+SETTLED_US = 2_000_000  # the filter's roll swings to +-0.6 deg in its first second of flight
 
 
 @pytest.fixture(scope="module")
