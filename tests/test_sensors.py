@@ -24,6 +24,7 @@ from sitl.sensors import (
     SensorSchedule,
     SensorSuite,
     baro_sample,
+    body_rate_frd,
     describe_sensor_params,
     gps_sample,
     imu_initial_state,
@@ -33,6 +34,7 @@ from sitl.sensors import (
     mag_sample,
     pressure_altitude,
     sensor_params_from_dict,
+    specific_force_frd,
 )
 from sitl.truth import Truth
 
@@ -189,6 +191,51 @@ def test_imu_clips_at_full_scale_and_readings_are_immutable():
         reading.accel_frd_m_s2[0] = 1.0
     with pytest.raises(FrozenInstanceError):
         state.accel_bias_frd_m_s2 = np.zeros(3)
+
+
+
+def _imu_reference(truth, params, state, rng, dt, g=G):
+    """imu_sample's formulas in NumPy, as they were before the compiled kernel."""
+    z = rng.standard_normal(12)
+    root_dt = math.sqrt(dt)
+    accel_bias = (state.accel_bias_frd_m_s2
+                  + params.accel_bias_random_walk_m_s2_per_rt_s * root_dt * z[6:9])
+    gyro_bias = (state.gyro_bias_frd_rad_s
+                 + params.gyro_bias_random_walk_rad_s_per_rt_s * root_dt * z[9:12])
+    accel = (specific_force_frd(truth, g) + accel_bias
+             + params.accel_noise_density_m_s2_per_rt_hz / root_dt * z[0:3])
+    gyro = (body_rate_frd(truth) + gyro_bias
+            + params.gyro_noise_density_rad_s_per_rt_hz / root_dt * z[3:6])
+    return (np.clip(accel, -params.accel_range_m_s2, params.accel_range_m_s2),
+            np.clip(gyro, -params.gyro_range_rad_s, params.gyro_range_rad_s), accel_bias,
+            gyro_bias)
+
+
+def test_compiled_imu_agrees_with_the_numpy_formulas_draw_for_draw():
+    """Random attitudes, accelerations (some past full scale), rates and strong errors: the
+    compiled sample equals the NumPy formulas to rounding, and leaves the Generator where
+    twelve draws of the NumPy version leave it."""
+    params = replace(ImuParams(), accel_bias_random_walk_m_s2_per_rt_s=0.05,
+                     gyro_bias_random_walk_rad_s_per_rt_s=0.01, accel_range_m_s2=60.0)
+    cases = np.random.default_rng(11)
+    compiled_rng, reference_rng = np.random.default_rng(5), np.random.default_rng(5)
+    state = reference = imu_initial_state(params, np.random.default_rng(2))
+    clipped = 0
+    for i in range(500):
+        dt = float(cases.uniform(0.001, 0.05))
+        truth = make_truth(acceleration=cases.normal(0.0, 30.0, 3),
+                           attitude=cases.uniform(-1.5, 1.5, 3), omega=cases.normal(0.0, 3.0, 3))
+        reading, state = imu_sample(truth, params, state, compiled_rng, dt_s=dt)
+        accel, gyro, accel_bias, gyro_bias = _imu_reference(truth, params, reference,
+                                                            reference_rng, dt)
+        reference = ImuState(accel_bias, gyro_bias)
+        clipped += int(np.any(np.abs(accel) == params.accel_range_m_s2))
+        for ours, theirs in ((reading.accel_frd_m_s2, accel), (reading.gyro_frd_rad_s, gyro),
+                             (state.accel_bias_frd_m_s2, accel_bias),
+                             (state.gyro_bias_frd_rad_s, gyro_bias)):
+            np.testing.assert_allclose(ours, theirs, rtol=1e-13, atol=1e-13, err_msg=str(i))
+    assert clipped > 20  # full scale was exercised
+    assert compiled_rng.standard_normal() == reference_rng.standard_normal()
 
 
 # --- magnetometer --------------------------------------------------------------------------------

@@ -13,8 +13,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from mavlink_io.conventions import to_frd
+from mavlink_io.conventions import FLIP, to_frd
 
 from ._arrays import frozen_vector
 from .params import ImuParams
@@ -82,16 +83,40 @@ def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generat
     dt = 1.0 / params.rate_hz if dt_s is None else float(dt_s)
     if not dt > 0.0:
         raise ValueError(f"dt_s = {dt_s!r} s must be > 0")
-    z = rng.standard_normal(12)
-    root_dt = math.sqrt(dt)
-    accel_bias = (state.accel_bias_frd_m_s2
-                  + params.accel_bias_random_walk_m_s2_per_rt_s * root_dt * z[6:9])
-    gyro_bias = (state.gyro_bias_frd_rad_s
-                 + params.gyro_bias_random_walk_rad_s_per_rt_s * root_dt * z[9:12])
-    accel = (specific_force_frd(truth, gravity_m_s2) + accel_bias
-             + params.accel_noise_density_m_s2_per_rt_hz / root_dt * z[0:3])
-    gyro = (body_rate_frd(truth) + gyro_bias
-            + params.gyro_noise_density_rad_s_per_rt_hz / root_dt * z[3:6])
-    accel = np.minimum(np.maximum(accel, -params.accel_range_m_s2), params.accel_range_m_s2)
-    gyro = np.minimum(np.maximum(gyro, -params.gyro_range_rad_s), params.gyro_range_rad_s)
-    return ImuReading(float(truth.t_s), accel, gyro), ImuState(accel_bias, gyro_bias)
+    out = _imu_kernel(
+        _f64(truth.acceleration_m_s2), _f64(truth.c_f), _f64(truth.omega_body_rad_s),
+        state.accel_bias_frd_m_s2, state.gyro_bias_frd_rad_s, float(gravity_m_s2),
+        math.sqrt(dt), params.accel_bias_random_walk_m_s2_per_rt_s,
+        params.gyro_bias_random_walk_rad_s_per_rt_s, params.accel_noise_density_m_s2_per_rt_hz,
+        params.gyro_noise_density_rad_s_per_rt_hz, params.accel_range_m_s2,
+        params.gyro_range_rad_s, rng.standard_normal(12))
+    return ImuReading(float(truth.t_s), out[0:3], out[3:6]), ImuState(out[6:9], out[9:12])
+
+
+@njit(cache=True)
+def _imu_kernel(a, c_f, omega, accel_bias, gyro_bias, g, root_dt, accel_walk, gyro_walk,
+                accel_white, gyro_white, accel_range, gyro_range, z):
+    """imu_sample's arithmetic on its 12 draws z, compiled (it runs at every physics step):
+    the formulas of specific_force_frd and body_rate_frd, element by element
+    (tests/test_sensors.py checks the two agree). The draws stay outside: a Generator passed
+    into Numba costs ~20 us to unbox at each call. Returns one array, (accel, gyro, new accel
+    bias, new gyro bias) in threes: each array returned costs a boxing."""
+    f_frame = c_f @ np.array((a[0], a[1], a[2] + g))
+    out = np.empty(12)
+    for i in range(3):
+        accel_bias_i = accel_bias[i] + accel_walk * root_dt * z[6 + i]
+        gyro_bias_i = gyro_bias[i] + gyro_walk * root_dt * z[9 + i]
+        value = _FRD_SIGN[i] * f_frame[i] + accel_bias_i + accel_white / root_dt * z[i]
+        out[i] = min(max(value, -accel_range), accel_range)
+        value = _FRD_SIGN[i] * omega[i] + gyro_bias_i + gyro_white / root_dt * z[3 + i]
+        out[3 + i] = min(max(value, -gyro_range), gyro_range)
+        out[6 + i], out[9 + i] = accel_bias_i, gyro_bias_i
+    return out
+
+
+_FRD_SIGN = (-1.0, 1.0, -1.0)  # conventions.to_frd, as a tuple the kernel holds as a constant
+assert _FRD_SIGN == tuple(FLIP.tolist()), "the kernel's FRD signs are conventions.FLIP"
+
+
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
