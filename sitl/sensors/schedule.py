@@ -11,7 +11,7 @@ timing jitter; when r divides R the spacing is exactly R / r steps. 100 Hz at 25
 from __future__ import annotations
 
 from collections import namedtuple
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from mavlink_io.sensors import BY_NAME, SENSOR_NAMES
 
@@ -35,6 +35,7 @@ class SensorSchedule:
     params: object
     physics_rate_hz: int = DEFAULT_PHYSICS_RATE_HZ
     require_even_spacing: bool = False
+    _pattern: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         r_phys = self.physics_rate_hz
@@ -51,23 +52,31 @@ class SensorSchedule:
                     f"{where} does not divide the physics rate {r_phys} Hz (samples would be "
                     f"{r_phys / rate:g} steps apart); use one of "
                     f"{', '.join(map(str, _divisors(r_phys)))} Hz")
+        # (k r) mod R depends on k mod R only: one second of steps is the whole pattern
+        rates = tuple(self.rates_hz.values())
+        pattern = []
+        for k in range(r_phys):
+            due = DueSensors(*((k * rate) % r_phys < rate for rate in rates))
+            pattern.append((due, fields_updated_bits(due)))
+        object.__setattr__(self, "_pattern", tuple(pattern))
 
     @property
     def rates_hz(self) -> dict[str, int]:
         return {name: getattr(self.params, name).rate_hz for name in SENSOR_NAMES}
 
-    def _due(self, rate_hz: int, k: int) -> bool:
+    def due_with_bits(self, k: int) -> tuple[DueSensors, int]:
+        """due(k) and fields_updated(k) in one lookup."""
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
             raise ValueError(f"step index k = {k!r} must be a whole number >= 0")
-        return (k * rate_hz) % self.physics_rate_hz < rate_hz
+        return self._pattern[k % self.physics_rate_hz]
 
     def due(self, k: int) -> DueSensors:
         """Which sensors sample at physics step k (time k / physics_rate_hz s)."""
-        return DueSensors(*(self._due(rate, k) for rate in self.rates_hz.values()))
+        return self.due_with_bits(k)[0]
 
     def fields_updated(self, k: int) -> int:
         """HIL_SENSOR.fields_updated at step k: 0x3F IMU, | 0x1C0 mag, | 0x1E00 baro."""
-        return fields_updated_bits(self.due(k))
+        return self.due_with_bits(k)[1]
 
 
 def fields_updated_bits(due: DueSensors) -> int:

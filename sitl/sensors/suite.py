@@ -14,7 +14,7 @@ import numpy as np
 
 from .imu import MODEL_GRAVITY_M_S2
 from .registry import MODELS, SampleContext, SensorParams, initial_states
-from .schedule import DEFAULT_PHYSICS_RATE_HZ, SensorSchedule, fields_updated_bits
+from .schedule import DEFAULT_PHYSICS_RATE_HZ, SensorSchedule
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ class SensorSuite:
     def step(self, truth, k: int, rng: np.random.Generator, state: SensorState, *,
              gps_outage: bool = False) -> tuple[SensorFrame, SensorState]:
         """The readings due at physics step k (truth after that step) and the new state."""
-        due = self.schedule.due(k)
+        due, fields_updated = self.schedule.due_with_bits(k)
         context = SampleContext(self.gravity_m_s2, gps_outage)
         readings, states, last = {}, dict(state.states), dict(state.last)
         for model, is_due in zip(MODELS, due):
@@ -75,7 +75,7 @@ class SensorSuite:
                                                            states[model.name], rng, context)
                 last[model.name] = reading
             readings[model.name] = reading
-        frame = SensorFrame(k, float(truth.t_s), fields_updated_bits(due), readings)
+        frame = SensorFrame(k, float(truth.t_s), fields_updated, readings)
         return frame, SensorState(states, last)
 
 
