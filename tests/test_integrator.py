@@ -90,3 +90,45 @@ def test_simulate_samples_and_validates_the_horizon(model):
     assert traj.t[-1] == pytest.approx(0.5)
     with pytest.raises(ValueError, match="multiple of dt"):
         simulate(model, representative_state(), 0.503, 0.005)
+
+
+def _fly_steps(model, forget: bool):
+    """60 single steps as the SITL takes them: u changing every 2 or 3 steps (the control
+    ticks), the wind once; forget=True clears the memo before each step."""
+    x, wind = representative_state(), model.default_wind
+    states = []
+    for k in range(60):
+        u = np.full(4, -0.1 - 0.01 * (k // 3 + (k % 5 == 2)))
+        if k == 30:
+            wind = wind * 1.2
+        if forget:
+            model._memo = None
+        step = model.advance(x, k * 0.004, 0.004, 1, u, wind)
+        x = step.x
+        states.append(np.concatenate((step.x, step.outputs, step.x_dot)))
+    return np.array(states)
+
+
+def test_the_memo_of_the_last_evaluation_changes_no_bit(params):
+    """Starting a step from the last step's final evaluation (same state, u and wind) saves
+    one of five evaluations and must give bitwise the result of evaluating again."""
+    np.testing.assert_array_equal(_fly_steps(Model(params), forget=False),
+                                  _fly_steps(Model(params), forget=True))
+
+
+def test_the_memo_is_used_exactly_when_state_u_and_wind_match(params):
+    model = Model(params)
+    x, u, wind = representative_state(), np.full(4, -0.2), model.default_wind
+    first = model.advance(x, 0.0, 0.004, 1, u, wind)
+    moved = first.x.copy()
+    moved[0] += 1e-9
+    for start, next_u, next_wind, used in ((first.x, u, wind, True),
+                                           (first.x, u * 1.01, wind, False),
+                                           (first.x, u, wind * 1.01, False),
+                                           (moved, u, wind, False)):
+        model._memo = None
+        honest = model.advance(start, 0.004, 0.004, 1, next_u, next_wind).x
+        model.advance(x, 0.0, 0.004, 1, u, wind)
+        model._memo[3][:] = 0.0  # a poisoned first stage shows whether it was taken
+        step = model.advance(start, 0.004, 0.004, 1, next_u, next_wind).x
+        assert (not np.array_equal(step, honest)) == used

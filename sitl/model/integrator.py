@@ -69,15 +69,21 @@ def _worse(a, b):
 
 @njit(cache=True)
 def rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
-             out):
-    """One classical RK4 step; returns (new state, worst model status of the four stages)."""
+             out, k1=None):
+    """One classical RK4 step; returns (new state, worst model status of the four stages).
+
+    k1, when given, is f(x, u, wind) already known with status OK (the first stage is then
+    not evaluated again)."""
     n = x.shape[0]
-    k1 = np.empty(n)
     k2 = np.empty(n)
     k3 = np.empty(n)
     k4 = np.empty(n)
-    s1 = evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
-                  k1, out)
+    if k1 is None:
+        k1 = np.empty(n)
+        s1 = evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
+                      free, k1, out)
+    else:
+        s1 = ModelStatus.OK
     s2 = evaluate(x + 0.5 * dt * k1, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds,
                   n_blades, free, k2, out)
     s3 = evaluate(x + 0.5 * dt * k2, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds,
@@ -89,26 +95,73 @@ def rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n
 
 
 @njit(cache=True)
+def _same(a, b) -> bool:
+    if a.shape[0] != b.shape[0]:
+        return False
+    for j in range(a.shape[0]):
+        if a[j] != b[j]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _memo_holds(memo, x, u, wind) -> bool:
+    """Whether memo = (x, u, wind, x_dot, [status]) of the last call's final evaluation is
+    f at this call's start: the same inputs exactly, and status OK (0)."""
+    return (memo[4][0] == 0 and _same(memo[0], x) and _same(memo[1], u)
+            and _same(memo[2], wind))
+
+
+@njit(cache=True)
 def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds,
-            n_blades, free, limits, out, xdot):
+            n_blades, free, limits, out, xdot, memo):
     """Runs n_steps RK4 steps from (t, x).
 
     Returns (x, t, steps_done, divergence code, index, value, model status). On divergence x is
     the last healthy state. `out` and `xdot` hold the outputs and x_dot at the returned state.
+
+    memo (new_memo) holds the previous call's final evaluation, and this call updates it: when
+    a call starts where the last one ended, with the same u and wind (the SITL's steps between
+    two control ticks), that evaluation is its first stage and one of the step's five
+    evaluations is saved. The result is bitwise the same either way (tests/test_integrator.py):
+    the derivative is a pure function of (x, u, wind).
     """
     t_start = t
+    k1 = np.empty(x.shape[0])
     for step in range(n_steps):
-        x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
-                                 elem_ds, n_blades, free, out)
+        if step == 0 and _memo_holds(memo, x, u, wind):
+            k1[:] = memo[3]
+            x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
+                                     elem_ds, n_blades, free, out, k1)
+        else:
+            x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
+                                     elem_ds, n_blades, free, out)
         code, index, value = check_state(x_new, spin, n_blades, limits)
         if code == Divergence.NONE and status != ModelStatus.OK:
             code, index, value = Divergence.MODEL_STATUS, -1, float(status.value)
         if code != Divergence.NONE:
             evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
                      free, xdot, out)
+            memo[4][0] = -1
             return x, t, step, code, index, value, status
         x = x_new
         t = t_start + (step + 1) * dt  # no accumulated rounding over long runs
-    evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades, free,
-             xdot, out)
+    final = evaluate(x, u, wind, p, hub_pos, spin, frame_inertia, elem_s, elem_ds, n_blades,
+                     free, xdot, out)
+    _remember(memo, x, u, wind, xdot, final.value)
     return x, t, n_steps, Divergence.NONE, -1, 0.0, ModelStatus.OK
+
+
+@njit(cache=True)
+def _remember(memo, x, u, wind, xdot, status):
+    memo[0][:] = x
+    memo[1][:] = u
+    memo[2][:] = wind
+    memo[3][:] = xdot
+    memo[4][0] = status
+
+
+def new_memo(n_x: int, n_u: int, n_wind: int) -> tuple:
+    """An empty memo for `advance`: (x, u, wind, x_dot, [status]); status -1 holds nothing."""
+    return (np.zeros(n_x), np.zeros(n_u), np.zeros(n_wind), np.zeros(n_x),
+            np.full(1, -1, dtype=np.int64))

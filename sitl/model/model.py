@@ -28,6 +28,7 @@ from .integrator import (
     N_LIMITS,
     Divergence,
     advance,
+    new_memo,
 )
 from .kinematics import element_positions
 from .mechanics import mass_and_bias, momenta, potential_energy
@@ -89,6 +90,7 @@ class Model:
         self.limits[L_MAX_TILT] = math.radians(lim.max_tilt_deg)
         env = self.params.environment
         self.default_wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
+        self._memo = None  # advance's last final evaluation (integrator.advance)
 
     def with_tether(self, length_m: float, attached: bool = True) -> Model:
         """The same model with another unstretched tether length (the winch reels it), or with
@@ -189,9 +191,13 @@ class Model:
             raise self._divergence(t, Divergence.NON_FINITE, j, x[j], ModelStatus.OK, x)
         out = np.zeros(N_OUT)
         xdot = np.empty(2 * self.n_q)
+        u, wind = _f64(u), _f64(wind)
+        memo = self._memo
+        if memo is None or memo[1].shape != u.shape or memo[2].shape != wind.shape:
+            memo = self._memo = new_memo(2 * self.n_q, u.shape[0], wind.shape[0])
         x_new, t_new, done, code, index, value, status = advance(
-            _f64(x), float(t), float(dt), int(n_steps), _f64(u), _f64(wind), *self._args(),
-            self.limits, out, xdot)
+            x, float(t), float(dt), int(n_steps), u, wind, *self._args(), self.limits, out,
+            xdot, memo)
         if code != Divergence.NONE:
             raise self._divergence(t + done * dt, code, index, value, status, x_new)
         return StepResult(x_new, t_new, out, xdot)
