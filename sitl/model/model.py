@@ -90,7 +90,9 @@ class Model:
         self.limits[L_MAX_TILT] = math.radians(lim.max_tilt_deg)
         env = self.params.environment
         self.default_wind = wind_vector(env.wind_speed_m_per_s, env.wind_direction_deg)
-        self._memo = None  # advance's last final evaluation (integrator.advance)
+        # advance's last final evaluation (integrator.advance); the kernels hold the GIL, so
+        # threads sharing a Model cannot interleave inside one call
+        self._memo = None
 
     def with_tether(self, length_m: float, attached: bool = True) -> Model:
         """The same model with another unstretched tether length (the winch reels it), or with
