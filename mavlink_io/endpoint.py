@@ -89,6 +89,15 @@ class LinkCounters:
     bad_frames: int = 0  # bytes pymavlink could not parse (bad CRC, truncation, noise)
 
 
+def pack_in_sequence(mav, msg) -> bytes:
+    """msg as one frame from `mav`'s component with its next sequence number. MAVLink numbers
+    each component's frames so that receivers count the lost ones by the gaps (pymavlink's
+    mavutil, MAVProxy and QGroundControl do); pymavlink's msg.pack alone does not advance it."""
+    buf = msg.pack(mav)
+    mav.seq = (mav.seq + 1) % 256
+    return buf
+
+
 class MavlinkEndpoint:
     """One UDP socket, one MAVLink codec; `remote`, if set, is where send() goes by default."""
 
@@ -117,11 +126,8 @@ class MavlinkEndpoint:
         return self.sock.getsockname()[1]
 
     def pack(self, msg) -> bytes:
-        """msg as one frame, with this link's next sequence number (stations count lost frames
-        by the gaps)."""
-        buf = msg.pack(self.mav)
-        self.mav.seq = (self.mav.seq + 1) % 256
-        return buf
+        """msg as one frame, with this link's next sequence number."""
+        return pack_in_sequence(self.mav, msg)
 
     def send(self, msg, address: tuple[str, int] | None = None) -> bytes | None:
         """Packs and sends msg to `address`, else the remote; returns the bytes (None if there

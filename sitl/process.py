@@ -42,7 +42,12 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from mavlink_io.endpoint import MavlinkEndpoint, mavlink, spin_until_readable
+from mavlink_io.endpoint import (
+    MavlinkEndpoint,
+    mavlink,
+    pack_in_sequence,
+    spin_until_readable,
+)
 from mavlink_io.hil import (
     decode_controls,
     hil_gps,
@@ -356,32 +361,32 @@ class Sitl:
 
     # --- the HIL link -------------------------------------------------------------------------
     def _sensor_packets(self, time_usec: int, frame) -> list[bytes]:
-        mav = self.hil.mav
+        mav, pack = self.hil.mav, self.hil.pack
         values = hil_sensor_values(frame, self.sensor_state)
         packets = []
         beat = self.truth.t_s + 1e-9 >= self._next_hil_heartbeat
         if beat and self.trim_brakes_nm is not None:  # before the sensors: control starts there
-            packets.extend(m.pack(mav) for m in trim_brakes(mav, time_usec, self.trim_brakes_nm))
+            packets.extend(pack(m) for m in trim_brakes(mav, time_usec, self.trim_brakes_nm))
         if frame.gps is not None:  # before the sensors: the fix is fused at its own sample
-            packets.append(hil_gps(mav, time_usec, frame.gps).pack(mav))
-        packets.append(hil_sensor(mav, time_usec, values, frame.fields_updated).pack(mav))
+            packets.append(pack(hil_gps(mav, time_usec, frame.gps)))
+        packets.append(pack(hil_sensor(mav, time_usec, values, frame.fields_updated)))
         t = self.truth.t_s
         if t + 1e-9 >= self._next_quaternion:
             self._next_quaternion = t + 1.0 / TRUTH_QUATERNION_HZ
-            packets.append(state_quaternion(mav, time_usec, self.truth, self._home(),
-                                            self.params.environment.gravity_m_per_s2).pack(mav))
+            packets.append(pack(state_quaternion(mav, time_usec, self.truth, self._home(),
+                                                 self.params.environment.gravity_m_per_s2)))
         if t + 1e-9 >= self._next_instruments:
             self._next_instruments = t + 1.0 / INSTRUMENTS_HZ
-            packets.extend(m.pack(mav) for m in instruments(
+            packets.extend(pack(m) for m in instruments(
                 mav, time_usec, self.truth.rotor_speeds_rad_s, self.truth.tether_tension_n))
         if t + 1e-9 >= self._next_winch_status:
             self._next_winch_status = t + 1.0 / WINCH_STATUS_HZ
-            packets.append(winch_link.status_message(
+            packets.append(pack_in_sequence(self.winch_mav, winch_link.status_message(
                 self.winch_mav, time_usec, self.winch, self.params.winch,
-                self.tether_attached).pack(self.winch_mav))
+                self.tether_attached)))
         if beat:
             self._next_hil_heartbeat = t + 1.0
-            packets.append(self._heartbeat().pack(mav))
+            packets.append(pack(self._heartbeat()))
         return packets
 
     def _heartbeat(self):
@@ -520,7 +525,7 @@ class Sitl:
             return
         ack = mav.command_ack_encode(msg.command, result, 0, 0, msg.get_srcSystem(),
                                      msg.get_srcComponent())
-        self.hil.send_bytes(ack.pack(mav), address)
+        self.hil.send_bytes(pack_in_sequence(mav, ack), address)
         if why:
             severity = (mavlink.MAV_SEVERITY_INFO if result == mavlink.MAV_RESULT_ACCEPTED
                         else mavlink.MAV_SEVERITY_WARNING)

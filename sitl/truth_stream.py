@@ -106,7 +106,7 @@ class TruthStream:
 
     def send(self, msg) -> None:
         """Sends one message (e.g. a STATUSTEXT) to every listener now."""
-        self._send_bytes(msg.pack(self.endpoint.mav))
+        self._send_bytes(self.endpoint.pack(msg))
 
     def announce(self, name: str) -> None:
         """A SIM_* parameter's PARAM_VALUE to every listener (it changed elsewhere)."""
@@ -131,7 +131,7 @@ class TruthStream:
         """Sends what is due at truth.t_s, in one datagram."""
         due = self._due_messages(truth)
         if due:
-            self._send_bytes(b"".join(msg.pack(self.endpoint.mav) for msg in due))
+            self._send_bytes(b"".join(self.endpoint.pack(msg) for msg in due))
 
     def _due_messages(self, truth: Truth) -> list:
         t = truth.t_s

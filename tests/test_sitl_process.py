@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 
 from mavlink_io.endpoint import MavlinkEndpoint
+from mavlink_io.identity import SITL_COMPONENT_ID
+from sitl.winch_link import WINCH_COMPONENT_ID
 from tests.sitl_harness import ROOT, finish, free_ports, run_pair, start_minimal_fc, start_sitl
 from tests.station import Station
 
@@ -168,9 +170,13 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     seen = {}
     sensors = []
     gps_orders = []  # per datagram carrying a fix: HIL_GPS came before HIL_SENSOR
+    hil_seqs = {}  # component -> the sequence numbers of its frames, as received
+    truth_seqs = []
     while sitl.poll() is None:
         datagrams = {}
+        truth_seqs += [m.get_seq() for m in gcs.receive(0.0)]
         for msg, _, data in fc.receive(0.05):
+            hil_seqs.setdefault(msg.get_srcComponent(), []).append(msg.get_seq())
             kind = msg.get_type()
             seen[kind] = seen.get(kind, 0) + 1
             datagrams.setdefault(id(data), []).append(kind)
@@ -200,6 +206,15 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     assert level[2] < -9.0  # FRD: gravity reads "up" = negative down
     assert result["clamped_controls"] >= 100
     assert sum("clamped" in t for t in texts) == 1  # reported once, not per message
+    assert set(hil_seqs) == {SITL_COMPONENT_ID, WINCH_COMPONENT_ID}
+    for seqs in [*hil_seqs.values(), truth_seqs]:  # each component numbers its frames
+        assert len(seqs) >= 5 and _in_sequence(seqs) >= 0.95 * (len(seqs) - 1), seqs[:20]
+
+
+def _in_sequence(seqs: list[int]) -> int:
+    """How many frames carry the sequence number after the one before (a resend repeats one;
+    nothing is lost on the loopback)."""
+    return sum((b - a) % 256 == 1 for a, b in zip(seqs, seqs[1:]))
 
 
 def test_instance_moves_its_own_default_ports_by_n():
