@@ -138,8 +138,9 @@ class GroundStationFace:
                     self._send(msg)
         status = self.sitl_commands.status_due() if self.sitl_commands else None
         if status is not None:
+            frame = self.sitl_commands.as_winch(status, self.link.mav)
             for address in self.targets:
-                self.link.send_bytes(status, address)
+                self.link.send_bytes(frame, address)
         self._watch_stations(now)
 
     def _add_station(self, address) -> None:
@@ -506,8 +507,8 @@ class GroundStationFace:
         station, answer = self.sitl_commands.on_ack(msg)
         if station is None:
             return
-        if isinstance(answer, bytes):
-            self.link.send_bytes(answer, station)
+        if not isinstance(answer, int):  # the winch's own COMMAND_ACK
+            self.link.send_bytes(self.sitl_commands.as_winch(answer, self.link.mav), station)
         else:
             self.link.send(self.link.mav.command_ack_encode(msg.command, answer), station)
 

@@ -27,7 +27,7 @@ COMMANDS = [(8, "param fetch"), (4, "param show KP_BETA"), (0, "param set KP_BET
             (2, "param show KP_BETA"), (0, "param set SIM_WIND_SPD 11"),
             (2, "param show SIM_WIND_SPD"), (0, "module load gcs_tools.mavproxy_autogyro"),
             (3, "mode"), (0, "mode ATTITUDE"), (2, "pitch 6"), (3, "status ATTITUDE"),
-            (0, "attitude 0.999048 0 0.043619 0 0.5"), (3, "exit")]
+            (0, "attitude 0.999048 0 0.043619 0 0.5"), (3, "link"), (1, "exit")]
 
 
 def mavproxy(port: int, tmp: Path, *args: str) -> subprocess.Popen:
@@ -60,6 +60,15 @@ def session(tmp_path_factory):
     finish(sitl, timeout=240)
     _, fc_err = finish(fc, timeout=60)
     return output, json.loads((tmp / "fc.json").read_text()), fc_err
+
+
+def test_mavproxy_counts_no_lost_frames(session):
+    """MAVProxy counts lost frames by the gaps in each component's sequence numbers; on the
+    loopback none are lost (the flight controller's and the relayed winch's frames)."""
+    link = re.search(r"link \S+ \S+ \((\d+) packets, .*?, (\d+) lost, ([\d.]+)% loss", session[0])
+    assert link, session[0]
+    packets, lost, _ = link.groups()
+    assert int(packets) > 500 and int(lost) == 0, link.group(0)
 
 
 def test_mavproxy_downloads_every_parameter_the_sitls_included(session):
