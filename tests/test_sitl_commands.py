@@ -52,3 +52,27 @@ def test_the_winch_answers_non_numbers_and_unknown_instances_without_failing():
                               get_srcComponent=lambda: 190)
         after, result, why = WinchCommands().handle(msg, state, WinchParams(), True)
         assert after == state and result != mavlink.MAV_RESULT_ACCEPTED and why
+
+
+def test_the_winch_frames_go_on_numbered_in_their_own_sequence_and_signed():
+    """One WINCH_STATUS in several is passed on: the SITL's numbers have gaps there, so they
+    are renumbered in the winch's own sequence on the station link, under the link's key."""
+    from mavlink_io import signing
+
+    key = bytes(range(32))
+    sitl = mavlink.MAVLink(None, srcSystem=1, srcComponent=169)
+    station_link = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    signing.enable(station_link, key)
+    station = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    signing.enable(station, key)
+    relay = SitlCommands(SimpleNamespace())
+    received = []
+    for n in range(12):
+        frame = sitl.winch_status_encode(n * 1000, 1000.0 - n, 0.5, 800.0, 0, 0, 0, 0).pack(sitl)
+        sitl.seq = (sitl.seq + 7) % 256  # six of every seven statuses were not passed on
+        received += station.parse_buffer(relay.as_winch(sitl.parse_char(frame), station_link))
+    assert [m.get_type() for m in received] == ["WINCH_STATUS"] * 12
+    assert [m.get_seq() for m in received] == list(range(12))
+    assert all(m.get_srcSystem() == 1 and m.get_srcComponent() == 169 for m in received)
+    assert [m.line_length for m in received] == [1000.0 - n for n in range(12)]
+    assert signing.refused(station) == 0 and all(m.get_signed() for m in received)
