@@ -86,10 +86,7 @@ def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generat
     out = _imu_kernel(
         _f64(truth.acceleration_m_s2), _f64(truth.c_f), _f64(truth.omega_body_rad_s),
         state.accel_bias_frd_m_s2, state.gyro_bias_frd_rad_s, float(gravity_m_s2),
-        math.sqrt(dt), params.accel_bias_random_walk_m_s2_per_rt_s,
-        params.gyro_bias_random_walk_rad_s_per_rt_s, params.accel_noise_density_m_s2_per_rt_hz,
-        params.gyro_noise_density_rad_s_per_rt_hz, params.accel_range_m_s2,
-        params.gyro_range_rad_s, rng.standard_normal(12))
+        math.sqrt(dt), *_floats(params), rng.standard_normal(12))
     return ImuReading(float(truth.t_s), out[0:3], out[3:6]), ImuState(out[6:9], out[9:12])
 
 
@@ -116,6 +113,15 @@ def _imu_kernel(a, c_f, omega, accel_bias, gyro_bias, g, root_dt, accel_walk, gy
 
 _FRD_SIGN = (-1.0, 1.0, -1.0)  # conventions.to_frd, as a tuple the kernel holds as a constant
 assert _FRD_SIGN == tuple(FLIP.tolist()), "the kernel's FRD signs are conventions.FLIP"
+
+
+def _floats(p: ImuParams) -> tuple[float, ...]:
+    """The kernel's parameters as floats (a TOML integer would compile a second kernel)."""
+    return (float(p.accel_bias_random_walk_m_s2_per_rt_s),
+            float(p.gyro_bias_random_walk_rad_s_per_rt_s),
+            float(p.accel_noise_density_m_s2_per_rt_hz),
+            float(p.gyro_noise_density_rad_s_per_rt_hz), float(p.accel_range_m_s2),
+            float(p.gyro_range_rad_s))
 
 
 def _f64(a) -> np.ndarray:
