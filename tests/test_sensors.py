@@ -193,7 +193,6 @@ def test_imu_clips_at_full_scale_and_readings_are_immutable():
         state.accel_bias_frd_m_s2 = np.zeros(3)
 
 
-
 def _imu_reference(truth, params, state, rng, dt, g=G):
     """imu_sample's formulas in NumPy, as they were before the compiled kernel."""
     z = rng.standard_normal(12)
