@@ -107,8 +107,8 @@ def _same(a, b) -> bool:
 @njit(cache=True)
 def _memo_holds(memo, x, u, wind) -> bool:
     """Whether memo = (x, u, wind, x_dot, [status]) of the last call's final evaluation is
-    f at this call's start: the same inputs exactly, and status OK (0)."""
-    return (memo[4][0] == 0 and _same(memo[0], x) and _same(memo[1], u)
+    f at this call's start: the same inputs exactly, and status OK."""
+    return (memo[4][0] == ModelStatus.OK.value and _same(memo[0], x) and _same(memo[1], u)
             and _same(memo[2], wind))
 
 
@@ -127,12 +127,10 @@ def advance(x, t, dt, n_steps, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
     the derivative is a pure function of (x, u, wind).
     """
     t_start = t
-    k1 = np.empty(x.shape[0])
     for step in range(n_steps):
         if step == 0 and _memo_holds(memo, x, u, wind):
-            k1[:] = memo[3]
             x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
-                                     elem_ds, n_blades, free, out, k1)
+                                     elem_ds, n_blades, free, out, memo[3])
         else:
             x_new, status = rk4_step(x, dt, u, wind, p, hub_pos, spin, frame_inertia, elem_s,
                                      elem_ds, n_blades, free, out)
