@@ -32,7 +32,8 @@ from sitl.model import layout
 from sitl.model.model import Model
 from sitl.model.packing import wind_vector
 from sitl.model.params import VehicleParams
-from sitl.model.trim import Trim, trim
+from sitl.model.trim import Trim
+from sitl.trim_cache import cached_trim
 
 AVERAGED_REVOLUTIONS = 4
 SAMPLES_PER_REVOLUTION = 32
@@ -435,4 +436,4 @@ def closed_loop(lm: LinearModel, gains: PaperGains = PaperGains()) -> tuple[np.n
 
 def operating_point(params: VehicleParams, beta_deg: float) -> Trim:
     """The equilibrium the linear model is taken at (the trim's rotor balance on the tether)."""
-    return trim(params, beta_deg)
+    return cached_trim(params, beta_deg)

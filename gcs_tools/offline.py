@@ -30,8 +30,9 @@ from sitl.model.packing import (
     R_THRUST,
     wind_vector,
 )
-from sitl.model.trim import Trim, trim
+from sitl.model.trim import Trim
 from sitl.model.turbulence import WindField
+from sitl.trim_cache import cached_trim
 
 from .actions import ACTIONS, winch_command
 from .interrupt import deferred_interrupt
@@ -104,7 +105,7 @@ def run_offline(scenario: Scenario,
 
 def _fly(scenario: Scenario, progress, interrupted: Callable[[], bool]) -> RunResult:
     params = scenario.params
-    start = trim(params, scenario.beta_ref_deg, dt=scenario.dt_s)
+    start = cached_trim(params, scenario.beta_ref_deg, dt=scenario.dt_s)
     model = Model(params)
     autopilot = Autopilot(scenario.gains, scenario.rate_hz,
                           (0.0, math.radians(scenario.beta_ref_deg),

@@ -20,8 +20,9 @@ from mavlink_io.identity import (
 
 from . import __version__
 from .model.params import ParameterError, VehicleParams, load_params
-from .model.trim import TrimError, trim
+from .model.trim import TrimError
 from .process import Sitl, SitlOptions, install_signal_handlers, report, stats_json
+from .trim_cache import cached_trim
 from .vehicle_faults import FaultError, load_faults
 
 
@@ -119,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         if not 1.0 <= args.resend_ms <= 1000.0:
             raise ParameterError(f"--resend-ms {args.resend_ms}: must be in [1, 1000]")
         params, faults = _initial(args)
-        start = trim(params, args.beta)
+        start = cached_trim(params, args.beta)
         options = SitlOptions(speed=args.speed, seed=args.seed, dt_s=args.dt_ms / 1000.0,
                               hil_port=instance_port(HIL_PORT, args.instance, args.hil_port),
                               truth_port=instance_port(TRUTH_PORT, args.instance,

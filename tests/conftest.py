@@ -1,6 +1,9 @@
 """Shared fixtures: models are built once per session (the kernels compile once, then cache)."""
 
+import os
+import shutil
 import signal
+import tempfile
 
 import numpy as np
 import pytest
@@ -68,6 +71,15 @@ def pytest_configure(config):
     if config.getoption("--reliability-report") and _distributed(config):
         raise pytest.UsageError("--reliability-report gathers its rows in one process: "
                                 "run it without -n (or with -n 0)")
+    if not hasattr(config, "workerinput"):  # the workers and every process they start inherit it
+        os.environ["AUTOGYRO_CACHE_DIR"] = tempfile.mkdtemp(prefix="autogyro-test-cache-")
+
+
+def pytest_unconfigure(config):
+    """The suite's trim cache (sitl/trim_cache.py) starts empty and goes with the session: each
+    trim the suite needs is computed in it once, and nothing of a user's cache is read."""
+    if not hasattr(config, "workerinput"):
+        shutil.rmtree(os.environ.pop("AUTOGYRO_CACHE_DIR", ""), ignore_errors=True)
 
 
 # The modules that take minutes (--durations), first: with workers, a file is one unit of work
