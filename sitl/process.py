@@ -206,6 +206,9 @@ class Sitl:
         self._lockstep_started = None
         self._next_progress = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
+        # The integrator's compiled kernel is loaded (from Numba's cache, tens of ms) here, not
+        # in the first paced step, which would then run late; a model of its own keeps the memo.
+        Model(params).advance(self.x, 0.0, options.dt_s, 1, self.u, self.wind)
         self.winch = winch.advance(self.winch, params.winch, out,
                                    self.model.tether_weight_n_per_m, True, 0.0)
         self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot),
