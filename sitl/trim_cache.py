@@ -4,15 +4,17 @@ A trim spins the four rotors up to periodic autorotation and balances the brakes
 CPU here, longer than most short runs' flight. The result is a pure function of its inputs,
 so the processes that trim (the SITL, the offline runner) keep it in a file named by a hash
 of everything it depends on: the parameters (their repr, exact to the bit), the pitch, the
-step, the brake limits, the source of `sitl/model/` and the versions of Python, NumPy and
-Numba. A change to any of them is a new file, never a stale result. Floats are stored as
+step, the brake limits, the source of `sitl/model/`, the package's version, the versions of
+Python, NumPy and Numba and the CPU (its name and features, as Numba's own cache keys its
+machine code). A change to any of them is a new file, never a stale result. Floats are stored as
 JSON (the shortest repr, which reads back to the same bits), so a trim read back is the one
 computed, bit for bit, and so is every trajectory flown from it.
 
 Where: `$AUTOGYRO_CACHE_DIR/trims/`, else `$XDG_CACHE_HOME/autogyro-sitl/trims/`, else
 `~/.cache/autogyro-sitl/trims/`. `AUTOGYRO_TRIM_CACHE=0` turns it off. A file that cannot be
 read is computed again and replaced; a folder that cannot be written costs only the time.
-Failed trims are not kept (each says why when it fails)."""
+Failed trims are not kept (each says why when it fails). A trim is about 1.5 kB; deleting the
+folder clears the cache."""
 
 from __future__ import annotations
 
@@ -26,9 +28,11 @@ import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
+import llvmlite.binding as llvm
 import numba
 import numpy as np
 
+from . import __version__
 from .model import layout
 from .model.params import VehicleParams
 from .model.trim import Trim, trim
@@ -59,9 +63,10 @@ def model_fingerprint(source: Path = MODEL_SOURCE) -> str:
 def trim_key(params: VehicleParams, beta_deg: float, dt: float,
              brake_limits_nm: tuple[float, float], fingerprint: str) -> str:
     """The file name's hash: every input of the trim, and what computes it."""
+    cpu = llvm.get_host_cpu_name(), llvm.get_host_cpu_features().flatten()  # as Numba's cache
     text = repr((FORMAT, params, float(beta_deg), float(dt), tuple(map(float, brake_limits_nm)),
-                 fingerprint, sys.version, np.__version__, numba.__version__,
-                 platform.machine()))
+                 fingerprint, __version__, sys.version, np.__version__, numba.__version__,
+                 platform.machine(), cpu))
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
