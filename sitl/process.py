@@ -206,14 +206,21 @@ class Sitl:
         self._lockstep_started = None
         self._next_progress = None
         xdot, out, _ = self.model.evaluate(self.x, self.u, self.wind)
-        # The integrator's compiled kernel is loaded (from Numba's cache, tens of ms) here, not
-        # in the first paced step, which would then run late; a model of its own keeps the memo.
-        Model(params).advance(self.x, 0.0, options.dt_s, 1, self.u, self.wind)
+        self._load_integrator(params, options.dt_s)
         self.winch = winch.advance(self.winch, params.winch, out,
                                    self.model.tether_weight_n_per_m, True, 0.0)
         self.truth = truth_from_step(StepResult(self.x, 0.0, out, xdot),
                                      self.model.wind_at_height(self.x[2], self.wind), self.u,
                                      self.winch)
+
+    def _load_integrator(self, params: VehicleParams, dt: float) -> None:
+        """Loads the integrator's compiled kernel (from Numba's cache, tens of ms) now, not in
+        the first paced step, which would then run late. A model of its own keeps the memo
+        clean; a start that diverges at once does so in the loop, which reports it."""
+        try:
+            Model(params).advance(self.x, 0.0, dt, 1, self.u, self.wind)
+        except DivergenceError:
+            pass
 
     def _follow_wind_shear(self) -> None:
         """A changed SIM_WIND_SHEAR takes effect from the next step (a model with that exponent:
