@@ -170,6 +170,10 @@ def main(argv=None) -> int:
         fc.run()
     finally:
         fc.close()
+        # The loop is over: a late stop must not kill the exit (CPython restores the default
+        # handler while it finalizes; an ignored signal stays ignored). See sitl/process.py.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
     periods = fc.control_periods
     stats = {"sim_time_s": fc.sim_time_s, "control_updates": periods.count + 1,
              "euler_deg": np.degrees(fc.ekf.euler).tolist() if fc.ekf.initialised else None,

@@ -21,7 +21,14 @@ from mavlink_io.identity import (
 from . import __version__
 from .model.params import ParameterError, VehicleParams, load_params
 from .model.trim import TrimError
-from .process import Sitl, SitlOptions, install_signal_handlers, report, stats_json
+from .process import (
+    Sitl,
+    SitlOptions,
+    ignore_late_stops,
+    install_signal_handlers,
+    report,
+    stats_json,
+)
 from .trim_cache import cached_trim
 from .vehicle_faults import FaultError, load_faults
 
@@ -145,6 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         stats = sitl.run()
     finally:
         sitl.close()
+        ignore_late_stops()
     if args.stats:  # first: the console may be gone (a killed parent's pipe)
         Path(args.stats).write_text(stats_json(stats) + "\n")
     try:

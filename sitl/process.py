@@ -573,6 +573,15 @@ def install_signal_handlers(sitl: Sitl) -> None:
     signal.signal(signal.SIGTERM, sitl.stop)
 
 
+def ignore_late_stops() -> None:
+    """Once the loop is over, SIGINT and SIGTERM are ignored: the process is exiting anyway.
+    CPython puts a Python handler back to the default while it finalizes, so a stop landing
+    then (a runner ending the run just as the SITL reaches its --duration) would kill the
+    exit with -15 instead of letting it end 0. An ignored signal stays ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def _ms(value) -> str:
     return "-" if value is None else f"{value:.2f} ms"
 

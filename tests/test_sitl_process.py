@@ -16,7 +16,16 @@ import pytest
 from mavlink_io.endpoint import MavlinkEndpoint
 from mavlink_io.identity import SITL_COMPONENT_ID
 from sitl.winch_link import WINCH_COMPONENT_ID
-from tests.sitl_harness import ROOT, finish, free_ports, run_pair, start_minimal_fc, start_sitl
+from tests.sitl_harness import (
+    ROOT,
+    finish,
+    free_ports,
+    run_pair,
+    start_fc,
+    start_minimal_fc,
+    start_sitl,
+    stop,
+)
 from tests.station import Station
 
 DURATION = "2"  # simulated seconds: 500 lockstep steps at 250 Hz
@@ -252,3 +261,39 @@ def test_flight_controller_loss_releases_the_brakes_and_carries_on(tmp_path):
     assert result["lockstep_losses"] == 1
     assert result["sim_time_s"] == pytest.approx(4.0)
     assert 0 < result["lockstep_steps"] < result["steps"]
+
+
+def _stop_again_and_again(proc, stats_file) -> tuple[int, str]:
+    """SIGTERM every 2 ms from the moment proc's loop has ended (its --stats file is there)
+    until proc is gone; proc's exit code and stderr."""
+    while not stats_file.exists() and proc.poll() is None:
+        time.sleep(0.001)
+    while proc.poll() is None:
+        try:
+            proc.send_signal(signal.SIGTERM)
+        except ProcessLookupError:
+            break
+        time.sleep(0.002)
+    return finish(proc)
+
+
+@pytest.mark.slow
+def test_a_stop_that_lands_as_a_process_ends_by_itself_is_not_a_crash(tmp_path):
+    """A runner stops the SITL and the flight controller with SIGTERM once its station has seen
+    the run's end, which can land while a process is already exiting by itself (a batch run
+    once counted `autogyro-sitl exited with code -15` as a crash). CPython puts a Python
+    signal handler back to the default while it finalizes, so each process ignores stops
+    once its loop is over: it is exiting anyway."""
+    hil, truth = free_ports(2)
+    sitl_stats, fc_stats = tmp_path / "sitl.json", tmp_path / "fc.json"
+    fc = start_fc(hil, "--idle-exit", "0.5", "--stats", str(fc_stats))
+    try:
+        sitl = start_sitl(hil, truth, "--speed", "max", "--duration", "2", "--stats",
+                          str(sitl_stats))
+        sitl_code, sitl_err = _stop_again_and_again(sitl, sitl_stats)
+        fc_code, fc_err = _stop_again_and_again(fc, fc_stats)
+    finally:
+        stop(fc)
+    assert sitl_code == 0, sitl_err
+    assert fc_code == 0, fc_err
+    assert json.loads(sitl_stats.read_text())["sim_time_s"] == pytest.approx(2.0)
