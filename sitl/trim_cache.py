@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import platform
 import sys
@@ -39,6 +40,9 @@ from .model.trim import Trim, trim
 
 MODEL_SOURCE = Path(__file__).resolve().parent / "model"
 FORMAT = 1  # bump when the file's layout changes
+#: the length of each array field of a Trim; every other field is one number
+ARRAY_LENGTHS = {"x": layout.N_X, "rotor_speed_rad_s": layout.N_ROTORS,
+                 "brakes_nm": layout.N_ROTORS, "mean_force_n": 3, "mean_moment_nm": 3}
 
 
 def cache_folder(environ: Mapping[str, str] = os.environ) -> Path | None:
@@ -88,18 +92,24 @@ def cached_trim(params: VehicleParams, beta_deg: float, *, dt: float = 0.01,
 
 
 def read_trim(path: Path) -> Trim | None:
-    """The trim kept at path; None if there is none or it is not a whole, finite one."""
+    """The trim kept at path; None if there is none or it is not one write_trim wrote (a
+    field missing, of the wrong kind or length, or not finite)."""
     try:
         record = json.loads(path.read_text(encoding="utf-8"))
-        values = {f.name: record[f.name] for f in dataclasses.fields(Trim)}
+        return Trim(**{f.name: _field(f.name, record[f.name]) for f in dataclasses.fields(Trim)})
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    kept = {name: np.array(v, dtype=float) if isinstance(v, list) else v
-            for name, v in values.items()}
-    numbers = [np.asarray(v, dtype=float) for v in kept.values()]
-    if kept["x"].shape != (layout.N_X,) or not all(np.all(np.isfinite(v)) for v in numbers):
-        return None
-    return Trim(**kept)
+
+
+def _field(name: str, value):
+    """A field as write_trim writes it: finite numbers, ARRAY_LENGTHS[name] of them in a list
+    for an array field, one for the others. Raises ValueError for anything else."""
+    length = ARRAY_LENGTHS.get(name)
+    numbers = value if length is not None else [value]
+    if not (isinstance(numbers, list) and len(numbers) == (length or 1)
+            and all(type(v) in (int, float) and math.isfinite(v) for v in numbers)):
+        raise ValueError(f"{name} = {value!r} is not what write_trim writes")
+    return np.array(numbers, dtype=float) if length is not None else float(value)
 
 
 def write_trim(path: Path, result: Trim) -> None:

@@ -5,6 +5,7 @@ without a run noticing more than the time."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import shutil
 from dataclasses import replace
 
@@ -100,6 +101,22 @@ def test_a_damaged_file_is_computed_again_and_replaced(tmp_path, counted_trims, 
     assert _same_bits(trim_cache.read_trim(path), again)  # replaced by the new result
     assert _same_bits(trim_cache.cached_trim(VehicleParams(), 4.5, environ=environ), again)
     assert len(counted_trims) == 2
+
+
+@pytest.mark.parametrize(("name", "value"), [
+    ("spin_up_s", "forty"), ("spin_up_s", {}), ("spin_up_s", True), ("beta_deg", [4.5]),
+    ("x", [0.0] * 51), ("x", [0.0] * 51 + ["0"]), ("brakes_nm", 0.0), ("mean_force_n", None),
+    ("wind_m_s", 1e400)])
+def test_a_field_of_the_wrong_kind_is_computed_again(tmp_path, counted_trims, name, value):
+    environ = {"AUTOGYRO_CACHE_DIR": str(tmp_path)}
+    trim_cache.cached_trim(VehicleParams(), 4.5, environ=environ)
+    (path,) = (tmp_path / "trims").iterdir()
+    record = json.loads(path.read_text())
+    record[name] = value
+    path.write_text(json.dumps(record))  # 1e400 is written as Infinity
+    assert trim_cache.read_trim(path) is None
+    again = trim_cache.cached_trim(VehicleParams(), 4.5, environ=environ)
+    assert len(counted_trims) == 2 and _same_bits(trim_cache.read_trim(path), again)
 
 
 def test_an_unwritable_folder_costs_only_the_time(tmp_path, counted_trims):
