@@ -19,6 +19,7 @@ from dataclasses import dataclass
 os.environ.setdefault("MAVLINK20", "1")
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
+from .framing import frame  # noqa: E402
 from .identity import LOOPBACK  # noqa: E402
 
 MAX_DATAGRAM = 65535
@@ -92,8 +93,12 @@ class LinkCounters:
 def pack_in_sequence(mav, msg) -> bytes:
     """msg as one frame from `mav`'s component with its next sequence number. MAVLink numbers
     each component's frames so that receivers count the lost ones by the gaps (pymavlink's
-    mavutil, MAVProxy and QGroundControl do); pymavlink's msg.pack alone does not advance it."""
-    buf = msg.pack(mav)
+    mavutil, MAVProxy and QGroundControl do); pymavlink's msg.pack alone does not advance it.
+    Unsigned frames are built by mavlink_io.framing: the same bytes at half the cost."""
+    if mav.signing.sign_outgoing:
+        buf = msg.pack(mav)
+    else:
+        buf = frame(msg, mav.seq, mav.srcSystem, mav.srcComponent)
     mav.seq = (mav.seq + 1) % 256
     return buf
 

@@ -1,0 +1,97 @@
+"""mavlink_io.framing builds pymavlink's frames, bit for bit, for every message of the dialect:
+random values of each field's type and length, the all-zero payload (truncated to one byte),
+sequence numbers and sources across their ranges; a signed link keeps pymavlink's path."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mavlink_io.endpoint import mavlink, pack_in_sequence
+from mavlink_io.framing import frame
+
+INT_RANGES = {"int8_t": (-128, 127), "uint8_t": (0, 255), "int16_t": (-32768, 32767),
+              "uint16_t": (0, 65535), "int32_t": (-2**31, 2**31 - 1), "uint32_t": (0, 2**32 - 1),
+              "int64_t": (-2**63, 2**63 - 1), "uint64_t": (0, 2**64 - 1),
+              "uint8_t_mavlink_version": (0, 255)}
+MESSAGES = sorted(mavlink.mavlink_map.values(), key=lambda cls: cls.id)
+
+
+def _scalar(kind: str, rng: np.random.Generator):
+    if kind in ("float", "double"):
+        value = float(rng.normal(0.0, 1e3))
+        return float(np.float32(value)) if kind == "float" else value
+    low, high = INT_RANGES[kind]
+    return int(rng.integers(low, high, endpoint=True, dtype=np.uint64 if high >= 2**63
+                            else np.int64))
+
+
+def _value(kind: str, length: int, rng: np.random.Generator, zero: bool):
+    if kind == "char":
+        size = max(length, 1)
+        n = 0 if zero else int(rng.integers(0, size + 1))
+        return bytes(rng.integers(32, 127, size=n, dtype=np.uint8)) if length else b"a"[:n] or b"\0"
+    if length:
+        return [0 if zero else _scalar(kind, rng) for _ in range(length)]
+    return 0 if zero else _scalar(kind, rng)
+
+
+def random_message(cls, rng: np.random.Generator, zero: bool = False):
+    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+    values = [_value(kind, lengths[name], rng, zero)
+              for name, kind in zip(cls.fieldnames, cls.fieldtypes)]
+    return cls(*values)
+
+
+def _left_on(msg) -> tuple:
+    """What a packed message says of the frame it went out in."""
+    h = msg.get_header()
+    return (bytes(msg.get_msgbuf()), bytes(msg.get_payload()), msg.get_crc(), h.msgId, h.mlen,
+            h.seq, h.srcSystem, h.srcComponent, h.incompat_flags, h.compat_flags,
+            msg.get_seq(), msg.get_srcSystem(), msg.get_srcComponent())
+
+
+def _frames_as_pymavlink(cls) -> bool:
+    rng = np.random.default_rng(cls.id)
+    mav = mavlink.MAVLink(None)
+    for i in range(20):
+        msg = random_message(cls, rng, zero=i == 0)
+        mav.seq, mav.srcSystem, mav.srcComponent = (int(v) for v in rng.integers(0, 256, 3))
+        ours = frame(msg, mav.seq, mav.srcSystem, mav.srcComponent), _left_on(msg)
+        if ours != (msg.pack(mav), _left_on(msg)):
+            return False
+    return True
+
+
+def test_every_message_frames_as_pymavlink_packs_it():
+    """The same bytes, and the same frame left on the message (get_msgbuf, the header)."""
+    assert len(MESSAGES) > 200
+    assert [cls.msgname for cls in MESSAGES if not _frames_as_pymavlink(cls)] == []
+
+
+def test_the_all_zero_payload_keeps_one_byte():
+    msg = mavlink.MAVLink_heartbeat_message(0, 0, 0, 0, 0, 0)
+    buf = frame(msg, 7, 1, 1)
+    assert buf[1] == 1 and len(buf) == 10 + 1 + 2
+
+
+def test_pack_in_sequence_numbers_each_frame_and_wraps():
+    mav = mavlink.MAVLink(None, srcSystem=3, srcComponent=4)
+    mav.seq = 254
+    msg = mav.heartbeat_encode(6, 8, 0, 0, 4)
+    seqs = [pack_in_sequence(mav, msg)[4] for _ in range(4)]
+    assert seqs == [254, 255, 0, 1] and mav.seq == 2
+    parser = mavlink.MAVLink(None)
+    decoded = parser.parse_buffer(pack_in_sequence(mav, msg))
+    assert [(m.get_srcSystem(), m.get_srcComponent(), m.get_seq()) for m in decoded] == [(3, 4, 2)]
+
+
+def test_a_signed_link_is_framed_by_pymavlink_with_its_signature():
+    key = bytes(range(32))
+    ours, theirs = (mavlink.MAVLink(None, srcSystem=1, srcComponent=1) for _ in range(2))
+    for mav in (ours, theirs):
+        mav.signing.secret_key, mav.signing.sign_outgoing = key, True
+        mav.signing.link_id, mav.signing.timestamp = 2, 123456
+    msg = ours.attitude_encode(1000, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0)
+    signed = pack_in_sequence(ours, msg)
+    assert signed == msg.pack(theirs)
+    assert signed[2] & mavlink.MAVLINK_IFLAG_SIGNED and len(signed) == len(frame(msg, 0, 1, 1)) + 13
