@@ -18,6 +18,7 @@ the sequence numbers go on counting across parts, so nothing is lost at a split.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -26,6 +27,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import orjson
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.records import Channel, Message, Metadata, Schema
@@ -43,23 +45,40 @@ def json_bytes(record: dict) -> bytes:
     """Compact JSON with every non-finite float as null (JavaScript readers reject NaN).
 
     orjson writes non-finite floats as null itself, at a tenth of the standard library's cost
-    (the station encodes every decoded frame); what it cannot take (bytes) goes the slow way."""
+    (the station encodes every decoded frame), and NumPy's float32 in the shortest form that
+    reads back to the same float32; what it cannot take (bytes) goes the slow way."""
     try:
-        return orjson.dumps(record)
+        return orjson.dumps(record, option=orjson.OPT_SERIALIZE_NUMPY)
     except TypeError:
         return json.dumps(json_safe(record), separators=(",", ":")).encode()
 
 
-def float32_record(record: dict) -> dict:
-    """A decoded MAVLink message with its float fields at float32 precision (7 significant
-    digits): what the wire carried, in half the characters of a double's repr."""
-    return {k: float(f"{v:.7g}") if isinstance(v, float) and math.isfinite(v) else
-            [float(f"{x:.7g}") if isinstance(x, float) and math.isfinite(x) else x for x in v]
-            if isinstance(v, list) else v for k, v in record.items()}
+@functools.cache
+def _float32_fields(message_class) -> tuple[str, ...]:
+    return tuple(name for name, kind in zip(message_class.fieldnames, message_class.fieldtypes)
+                 if kind == "float")
+
+
+def wire_record(msg) -> dict:
+    """A decoded MAVLink message's fields for its JSON channel, as the wire carried them: its
+    float fields as float32, which json_bytes writes in their shortest exact form (up to 9
+    significant digits; 7 would change two values in three), the rest as pymavlink decodes."""
+    record = msg.to_dict()
+    record.pop("mavpackettype", None)
+    for name in _float32_fields(type(msg)):
+        value = record[name]
+        record[name] = (np.array(value, dtype=np.float32) if isinstance(value, list)
+                        else np.float32(value))
+    return record
 
 
 def json_safe(value):
-    """NaN and infinities become None (JSON readers reject them); bytes become lists."""
+    """NaN and infinities become None (JSON readers reject them); bytes become lists, NumPy's
+    float32 scalars and arrays their shortest decimal forms (as orjson writes them)."""
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist() if value.dtype != np.float32 else list(value))
+    if isinstance(value, np.float32):
+        value = float(str(value)) if math.isfinite(value) else math.nan
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
