@@ -72,7 +72,7 @@ from .actions import (
     WinchCommand,
     winch_command,
 )
-from .flight_log import FlightLog, float32_record, json_bytes
+from .flight_log import FlightLog, json_bytes, wire_record
 from .scene import SCENE, TRANSFORMS, Scene
 from .tlog import TelemetryLog
 
@@ -178,10 +178,8 @@ class ScriptedStation:
         self.log.write(f"/mavlink/raw/{link}/{direction}", t_ns, frame, encoding="mavlink")
         if link == "gcs" and self.tlog is not None:
             self.tlog.write(self.t_s, frame)
-        record = msg.to_dict()
-        record.pop("mavpackettype", None)
         self.log.write(f"/mavlink/{link}/{direction}/{msg.get_type()}", t_ns,
-                       json_bytes(float32_record(record)))
+                       json_bytes(wire_record(msg)))
 
     def _on_truth(self, msg) -> None:
         kind = msg.get_type()

@@ -12,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 from gcs_tools.flight_log import LogError, log_info, read_records, recover
+from mavlink_io.endpoint import mavlink
 from tests.sitl_harness import ROOT, autogyro, start_autogyro
 
 pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
@@ -68,6 +70,29 @@ def test_log_is_complete(chain_run):
     assert {"scenario", "run", "versions"} <= set(info.metadata)
     assert "beta_ref_deg = 5.0" in info.metadata["scenario"]["text"]
     assert len(info.metadata["run"]["git_revision"]) in (40, len("unknown"))
+
+
+def test_every_raw_frame_is_one_whole_frame_and_has_its_decoded_record(chain_run):
+    """Received and sent alike: the station logs the bytes each message came or went in, and
+    each of them once more decoded, on its type's channel."""
+    log = chain_run[3] / "smoke.mcap"
+    links = [(link, direction) for link in ("gcs", "truth") for direction in ("rx", "tx")]
+    parser = mavlink.MAVLink(None)
+    kinds: dict[str, set[str]] = {}
+    with open(log, "rb") as f:
+        raw_topics = [f"/mavlink/raw/{link}/{direction}" for link, direction in links]
+        for _, channel, message in make_reader(f).iter_messages(topics=raw_topics):
+            frames = parser.parse_buffer(message.data) or []
+            assert len(frames) == 1, (channel.topic, message.data)
+            assert bytes(frames[0].get_msgbuf()) == message.data, channel.topic
+            kinds.setdefault(channel.topic, set()).add(frames[0].get_type())
+    info = log_info(log)
+    for link, direction in links:
+        raw = f"/mavlink/raw/{link}/{direction}"
+        decoded = {topic.rsplit("/", 1)[1]: c["count"] for topic, c in info.channels.items()
+                   if topic.startswith(f"/mavlink/{link}/{direction}/")}
+        assert sum(decoded.values()) == info.channels[raw]["count"], raw
+        assert set(decoded) == kinds[raw], raw
 
 
 def test_action_sent_on_time_and_echoed(chain_run):
