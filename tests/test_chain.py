@@ -9,10 +9,13 @@ import numpy as np
 import pytest
 
 from mavlink_io import conventions
+from mavlink_io.endpoint import mavlink
 from tests.sitl_harness import finish, free_ports, start_fc, start_sitl
 from tests.station import Station
 
 pytestmark = pytest.mark.slow  # real processes or long flights: the whole suite, not the fast tier
+UNSUPPORTED_COMMAND = mavlink.MAV_CMD_WAYPOINT_USER_1  # 31000: a command the vehicle does not take
+REAL32 = mavlink.MAV_PARAM_TYPE_REAL32
 
 
 @pytest.fixture(scope="module")
@@ -31,15 +34,15 @@ def chain(tmp_path_factory):
         conventions.euler_from_quaternion(m.q)[1] - math.radians(5.0)) < 1e-6, 10)
     gcs.send(gcs.mav.set_attitude_target_encode(0, 1, 1, 0, [0.0, 0.0, 0.0, 0.0], 0, 0, 0, 0))
     gcs.wait_message("STATUSTEXT", lambda m: "refused" in m.text, 10)  # raises if absent
-    gcs.send(gcs.mav.command_long_encode(1, 1, 31000, 0, 0, 0, 0, 0, 0, 0, 0))
+    gcs.send(gcs.mav.command_long_encode(1, 1, UNSUPPORTED_COMMAND, 0, 0, 0, 0, 0, 0, 0, 0))
     ack = gcs.wait_message("COMMAND_ACK", timeout=10)
     attitude = gcs.wait_message("ATTITUDE", timeout=10)
     gcs.send(gcs.mav.param_request_list_encode(1, 1))
     listed = gcs.wait_message("PARAM_VALUE", timeout=10)
-    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", 90.0, 9))
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", 90.0, REAL32))
     accepted = gcs.wait_message("PARAM_VALUE", lambda m: m.param_id == "KP_BETA"
                                 and m.param_value == 90.0, 10)
-    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", -5.0, 9))
+    gcs.send(gcs.mav.param_set_encode(1, 1, b"KP_BETA", -5.0, REAL32))
     refused = gcs.wait_message("PARAM_VALUE", lambda m: m.param_id == "KP_BETA", 10)
     gcs.send(gcs.mav.param_request_read_encode(1, 1, b"", 3))  # QGC's re-reads
     by_index = gcs.wait_message("PARAM_VALUE", lambda m: m.param_index == 3, 10)
@@ -49,7 +52,8 @@ def chain(tmp_path_factory):
     missions = gcs.wait_message("MISSION_COUNT", timeout=10)
     gcs.send(gcs.mav.ping_encode(123, 7, 0, 0))
     ping = gcs.wait_message("PING", timeout=10)
-    gcs.send(gcs.mav.command_long_encode(1, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0))
+    gcs.send(gcs.mav.command_long_encode(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                        mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0))
     version = gcs.wait_message("AUTOPILOT_VERSION", timeout=10)
     gcs.send(gcs.mav.file_transfer_protocol_encode(0, 1, 1, [1, 0, 0, 3] + [0] * 247))
     ftp = gcs.wait_message("FILE_TRANSFER_PROTOCOL", timeout=10)
@@ -89,7 +93,8 @@ def test_set_attitude_target_moves_beta_r(chain):
 
 
 def test_unsupported_command_is_acknowledged_as_such(chain):
-    assert chain["ack"].command == 31000 and chain["ack"].result == 3  # MAV_RESULT_UNSUPPORTED
+    ack = chain["ack"]
+    assert ack.command == UNSUPPORTED_COMMAND and ack.result == mavlink.MAV_RESULT_UNSUPPORTED
 
 
 def test_parameter_protocol_sets_and_refuses(chain):

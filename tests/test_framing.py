@@ -77,7 +77,8 @@ def test_the_all_zero_payload_keeps_one_byte():
 def test_pack_in_sequence_numbers_each_frame_and_wraps():
     mav = mavlink.MAVLink(None, srcSystem=3, srcComponent=4)
     mav.seq = 254
-    msg = mav.heartbeat_encode(6, 8, 0, 0, 4)
+    msg = mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                               mavlink.MAV_STATE_ACTIVE)
     seqs = [pack_in_sequence(mav, msg)[4] for _ in range(4)]
     assert seqs == [254, 255, 0, 1] and mav.seq == 2
     parser = mavlink.MAVLink(None)

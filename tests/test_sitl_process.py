@@ -13,7 +13,7 @@ import time
 import numpy as np
 import pytest
 
-from mavlink_io.endpoint import MavlinkEndpoint
+from mavlink_io.endpoint import MavlinkEndpoint, mavlink
 from mavlink_io.identity import SITL_COMPONENT_ID
 from sitl.winch_link import WINCH_COMPONENT_ID
 from tests.sitl_harness import (
@@ -175,7 +175,8 @@ def test_hil_messages_and_clamped_controls(tmp_path):
     gcs = Station(bind_port=truth)
     stats = tmp_path / "clamp.json"
     sitl = start_sitl(hil, truth, "--speed", "max", "--duration", "1", "--stats", str(stats))
-    fc.send(fc.mav.heartbeat_encode(18, 8, 0, 0, 4))
+    fc.send(fc.mav.heartbeat_encode(mavlink.MAV_TYPE_ONBOARD_CONTROLLER,
+                                    mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE))
     seen = {}
     sensors = []
     gps_orders = []  # per datagram carrying a fix: HIL_GPS came before HIL_SENSOR

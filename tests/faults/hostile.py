@@ -58,7 +58,8 @@ class HostileStream:
             msg = mav.hil_actuator_controls_encode(int(rng.integers(0, 2**40)),
                                                    list(rng.uniform(-2, 1, 16)), 128, 1)
         else:
-            msg = mav.heartbeat_encode(6, 8, 0, 0, 4)
+            msg = mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+                                         mavlink.MAV_STATE_ACTIVE)
         frame = msg.pack(mav)
         self.history.append(frame)
         del self.history[:-64]
