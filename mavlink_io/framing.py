@@ -17,12 +17,6 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
-try:
-    from fastcrc.crc16 import mcrf4xx as _mcrf4xx  # pymavlink's own optional compiled CRC
-except ImportError:  # pragma: no cover - fastcrc is a dependency; this is its fallback
-    _mcrf4xx = None
-
-MAVLINK2_MAGIC = 253
 _HEADER = struct.Struct("<BBBBBBBHB")
 
 
@@ -41,10 +35,9 @@ def payload(msg) -> bytes:
 
 
 def _crc(data: bytes) -> int:
-    if _mcrf4xx is not None:
-        return _mcrf4xx(data)
-    crc = mavlink.x25crc(data)
-    return crc.crc
+    if mavlink.mcrf4xx is not None:  # fastcrc's, which pymavlink found and uses itself
+        return mavlink.mcrf4xx(data)
+    return mavlink.x25crc(data).crc
 
 
 def frame(msg, seq: int, system_id: int, component_id: int) -> bytes:
@@ -53,8 +46,8 @@ def frame(msg, seq: int, system_id: int, component_id: int) -> bytes:
     and get_crc() then describe what was sent (the station logs its sent frames so)."""
     body = payload(msg).rstrip(b"\0") or b"\0"
     msg_id = msg.get_msgId()
-    header = _HEADER.pack(MAVLINK2_MAGIC, len(body), 0, 0, seq, system_id, component_id,
-                          msg_id & 0xFFFF, msg_id >> 16)
+    header = _HEADER.pack(mavlink.PROTOCOL_MARKER_V2, len(body), 0, 0, seq, system_id,
+                          component_id, msg_id & 0xFFFF, msg_id >> 16)
     crc = _crc(header[1:] + body + bytes((msg.crc_extra,)))
     buf = b"".join((header, body, crc.to_bytes(2, "little")))
     msg._header = mavlink.MAVLink_header(msg_id, 0, 0, len(body), seq, system_id, component_id)

@@ -12,7 +12,7 @@ import numpy as np
 
 from gcs_tools.flight_log import json_bytes, json_safe, wire_record
 from mavlink_io.endpoint import mavlink
-from tests.test_framing import MESSAGES, random_message
+from tests.dialect_messages import MESSAGES, random_message
 
 
 def _decoded(msg):
