@@ -171,10 +171,16 @@ def test_sigkill_of_the_runner_leaves_a_recoverable_log(tmp_path, reliability):
     assert info.channels["/truth"]["count"] >= 300
     sitl_end = json.loads((tmp_path / "sitl_stats.json").read_text())["sim_time_s"]
     assert sitl_end >= killed_at - 0.5  # the progress line rounds to whole seconds
-    assert info.end_ns * 1e-9 >= sitl_end - 1.0  # at most the last second lost
+    log_end = info.end_ns * 1e-9
+    # The log's promise, on the station's own clock: at most its last simulated second lost.
+    # The station had seen killed_at (less the progress line's rounding) before the kill.
+    assert log_end >= killed_at - 0.5 - 1.0
+    # Against the SITL's clock the link's lag comes on top: the station reads what the SITL
+    # sent a moment later (one CI run: 1.09 s behind at the kill, 36.0 against 37.09 s).
+    assert log_end >= sitl_end - 2.0
     reliability("scenario runner killed", "SIGKILL of `autogyro run` mid-run", 1,
                 f"children followed it; `autogyro log recover` kept {result.messages} messages "
-                f"up to t = {info.end_ns * 1e-9:.2f} s of {sitl_end:.2f} s simulated")
+                f"up to t = {log_end:.2f} s of {sitl_end:.2f} s simulated")
 
 
 def _wait_for_children_to_go(out: Path, timeout_s: float = 15.0) -> None:
