@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .model import layout
-from .model.kinematics import frame_angular
+from .model.kinematics import rotation_and_body_rate
 from .model.model import StepResult
 from .model.packing import (
     N_OUT_PER_ROTOR,
@@ -84,10 +84,9 @@ def truth_from_step(step: StepResult, wind, brakes, winch: WinchState | None = N
                     tether_attached: bool = True) -> Truth:
     x = step.x
     q = x[: layout.N_Q]
-    rows, _, omega, _ = frame_angular(q, layout.q_dot_of(x))  # the model's own kinematics
-    c_f = np.array(rows)
+    attitude = rotation_and_body_rate(q, layout.q_dot_of(x))  # the model's own kinematics
     return Truth(step.t, x, x[layout.POSITION].copy(), x[layout.VELOCITY].copy(),
-                 step.x_dot[layout.VELOCITY].copy(), c_f,
-                 c_f @ np.array(omega), q[layout.ATTITUDE].copy(), step.outputs,
+                 step.x_dot[layout.VELOCITY].copy(), attitude[:9].reshape(3, 3),
+                 attitude[9:], q[layout.ATTITUDE].copy(), step.outputs,
                  np.asarray(wind, dtype=float), np.asarray(brakes, dtype=float), winch,
                  tether_attached)

@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from sitl.model import layout
-from sitl.model.kinematics import blade_axes, frame_rotation
+from sitl.model.kinematics import (
+    blade_axes,
+    frame_angular,
+    frame_rotation,
+    rotation_and_body_rate,
+)
 from sitl.model.packing import hub_positions
 
 
@@ -29,6 +34,18 @@ def test_matches_the_papers_matrices():
     rz = np.array([[math.cos(chi), math.sin(chi), 0], [-math.sin(chi), math.cos(chi), 0],
                    [0, 0, 1]])
     np.testing.assert_allclose(_axes(xi, beta, chi), rx @ ry @ rz, atol=1e-15)
+
+
+def test_the_truth_records_attitude_is_frame_angular_bit_for_bit(rng):
+    """The one-array form the truth record takes: C_f row by row, then C_f omega_f (the rate in
+    frame axes), the same bits as NumPy on frame_angular's tuples."""
+    for _ in range(50):
+        q, qd = rng.uniform(-3, 3, layout.N_Q), rng.normal(0, 2, layout.N_Q)
+        rows, _, omega, _ = frame_angular(q, qd)
+        c_f = np.array(rows)
+        packed = rotation_and_body_rate(q, qd)
+        np.testing.assert_array_equal(packed[:9].reshape(3, 3), c_f)
+        np.testing.assert_array_equal(packed[9:], c_f @ np.array(omega))
 
 
 def test_positive_beta_tilts_rotor_axes_downwind_and_raises_the_nose():

@@ -19,6 +19,7 @@ from sitl.sensors import (
     ImuParams,
     ImuState,
     MagnetometerParams,
+    MagReading,
     ParameterError,
     SensorParams,
     SensorSchedule,
@@ -32,6 +33,7 @@ from sitl.sensors import (
     isa_pressure_pa,
     isa_temperature_k,
     mag_sample,
+    ned_to_frd,
     pressure_altitude,
     sensor_params_from_dict,
     specific_force_frd,
@@ -265,6 +267,37 @@ def test_magnetometer_rotation_keeps_magnitude_and_noise_std():
     np.testing.assert_allclose(samples.std(axis=0, ddof=1), params.noise_sigma_gauss, rtol=0.03)
     bound = 4 * params.noise_sigma_gauss / math.sqrt(20000)
     assert np.all(np.abs(samples.mean(axis=0) - clean) < bound)
+
+
+def test_compiled_magnetometer_agrees_with_ned_to_frd_draw_for_draw():
+    """Random attitudes and a strong noise: the compiled sample is ned_to_frd's field plus sigma
+    times the three draws (bit for bit), and leaves the Generator where three draws leave it."""
+    params = MagnetometerParams(noise_sigma_gauss=0.2)
+    cases = np.random.default_rng(12)
+    compiled_rng, reference_rng = np.random.default_rng(6), np.random.default_rng(6)
+    for i in range(300):
+        truth = make_truth(attitude=cases.uniform(-3.0, 3.0, 3))
+        reading = mag_sample(truth, params, compiled_rng)
+        expected = (ned_to_frd(truth.c_f, params.earth_field_ned_gauss)
+                    + params.noise_sigma_gauss * reference_rng.standard_normal(3))
+        np.testing.assert_array_equal(reading.field_frd_gauss, expected, err_msg=str(i))
+    assert compiled_rng.standard_normal() == reference_rng.standard_normal()
+
+
+def test_readings_share_the_kernels_frozen_output_and_copy_anything_writable():
+    """A sample hands out read-only views of its kernel's one output (no copies); a reading
+    built from an array someone can still write is a frozen copy."""
+    reading, state = imu_sample(make_truth(), QUIET_IMU, ZERO_STATE, np.random.default_rng(0))
+    assert reading.accel_frd_m_s2.base is reading.gyro_frd_rad_s.base is not None
+    assert state.accel_bias_frd_m_s2.base is reading.accel_frd_m_s2.base
+    with pytest.raises(ValueError):
+        reading.accel_frd_m_s2.base[0] = 1.0
+    writable = np.zeros(6)
+    view = writable[:3]
+    view.flags.writeable = False  # read-only itself, yet writable through its owner
+    held = MagReading(0.0, view)
+    writable[0] = 5.0
+    assert held.field_frd_gauss[0] == 0.0 and not held.field_frd_gauss.flags.writeable
 
 
 # --- barometer -----------------------------------------------------------------------------------

@@ -47,6 +47,18 @@ def frame_angular(q, qd):
 
 
 @njit(cache=True)
+def rotation_and_body_rate(q, qd):
+    """C_f (rows x2, y2, z2) and omega_f in frame axes, as one (12,) array: C_f row by row, then
+    the rate (the truth record's attitude; one array is one boxing, nested tuples are many)."""
+    c_f, _, omega, _ = frame_angular(q, qd)
+    c = np.array(c_f)
+    out = np.empty(12)
+    out[:9] = c.ravel()
+    out[9:] = c @ np.array(omega)  # as numpy's matmul: the same bits as the uncompiled path
+    return out
+
+
+@njit(cache=True)
 def blade_axes(c_f, azimuth, theta):
     """(e_a, y_a, e_b, z_b): azimuth direction, its in-plane normal, blade span and blade normal."""
     ca, sa = math.cos(azimuth), math.sin(azimuth)

@@ -6,7 +6,18 @@ import numpy as np
 
 
 def frozen_vector(v) -> np.ndarray:
-    """A float64 copy of `v` with writes disabled."""
+    """`v` as a float64 array with writes disabled: a copy, unless `v` is already one that
+    nothing can write (read-only, and so is the array that owns its memory). The sensor kernels
+    freeze their one output array and hand out views of it, so a sample copies nothing."""
+    if isinstance(v, np.ndarray) and v.dtype == np.float64 and not v.flags.writeable and (
+            v.base is None or not getattr(v.base, "flags", v.flags).writeable):
+        return v
     out = np.array(v, dtype=float)
+    out.flags.writeable = False
+    return out
+
+
+def frozen(out: np.ndarray) -> np.ndarray:
+    """A kernel's fresh output array, made read-only in place (its views then need no copy)."""
     out.flags.writeable = False
     return out

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
 
 from mavlink_io.conventions import FLIP, to_frd
 
-from ._arrays import frozen_vector
+from ._arrays import frozen, frozen_vector
 from .params import ImuParams
 
 MODEL_GRAVITY_M_S2 = 9.81  # the model's g (EnvironmentParams default), not standard gravity
@@ -83,10 +84,10 @@ def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generat
     dt = 1.0 / params.rate_hz if dt_s is None else float(dt_s)
     if not dt > 0.0:
         raise ValueError(f"dt_s = {dt_s!r} s must be > 0")
-    out = _imu_kernel(
+    out = frozen(_imu_kernel(
         _f64(truth.acceleration_m_s2), _f64(truth.c_f), _f64(truth.omega_body_rad_s),
         state.accel_bias_frd_m_s2, state.gyro_bias_frd_rad_s, float(gravity_m_s2),
-        math.sqrt(dt), *_floats(params), rng.standard_normal(12))
+        math.sqrt(dt), *_floats(params), rng.standard_normal(12)))
     return ImuReading(float(truth.t_s), out[0:3], out[3:6]), ImuState(out[6:9], out[9:12])
 
 
@@ -115,8 +116,10 @@ _FRD_SIGN = (-1.0, 1.0, -1.0)  # conventions.to_frd, as a tuple the kernel holds
 assert _FRD_SIGN == tuple(FLIP.tolist()), "the kernel's FRD signs are conventions.FLIP"
 
 
+@lru_cache(maxsize=16)
 def _floats(p: ImuParams) -> tuple[float, ...]:
-    """The kernel's parameters as floats (a TOML integer would compile a second kernel)."""
+    """The kernel's parameters as floats (a TOML integer would compile a second kernel),
+    worked out once per parameter set."""
     return (float(p.accel_bias_random_walk_m_s2_per_rt_s),
             float(p.gyro_bias_random_walk_rad_s_per_rt_s),
             float(p.accel_noise_density_m_s2_per_rt_hz),

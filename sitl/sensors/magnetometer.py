@@ -8,10 +8,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-from mavlink_io.conventions import from_ned, to_frd
+from mavlink_io.conventions import FLIP, from_ned, to_frd
 
-from ._arrays import frozen_vector
+from ._arrays import frozen, frozen_vector
 from .params import MagnetometerParams
 
 
@@ -34,5 +35,22 @@ def ned_to_frd(c_f, v_ned) -> np.ndarray:
 def mag_sample(truth, params: MagnetometerParams, rng: np.random.Generator) -> MagReading:
     """Earth field in FRD plus per-axis white noise (always draws 3 standard normals)."""
     z = rng.standard_normal(3)
-    field_frd = ned_to_frd(truth.c_f, params.earth_field_ned_gauss)
-    return MagReading(float(truth.t_s), field_frd + params.noise_sigma_gauss * z)
+    north, east, down = params.earth_field_ned_gauss
+    field_frd = _mag_kernel(np.ascontiguousarray(truth.c_f, dtype=np.float64), float(north),
+                            float(east), float(down), float(params.noise_sigma_gauss), z)
+    return MagReading(float(truth.t_s), frozen(field_frd))
+
+
+@njit(cache=True)
+def _mag_kernel(c_f, north, east, down, sigma, z):
+    """mag_sample's arithmetic, compiled: ned_to_frd(c_f, field) + sigma z element by element
+    (tests/test_sensors.py checks the two agree)."""
+    frame = c_f @ np.array((_FRD_SIGN[0] * north, east, _FRD_SIGN[2] * down))
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = _FRD_SIGN[i] * frame[i] + sigma * z[i]
+    return out
+
+
+_FRD_SIGN = (-1.0, 1.0, -1.0)  # conventions.FLIP (from_ned and to_frd), as a kernel constant
+assert _FRD_SIGN == tuple(FLIP.tolist()), "the kernel's FRD signs are conventions.FLIP"

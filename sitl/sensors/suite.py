@@ -53,10 +53,13 @@ class SensorSuite:
     gravity_m_s2: float = MODEL_GRAVITY_M_S2
     require_even_spacing: bool = False
     schedule: SensorSchedule = field(init=False, repr=False, compare=False)
+    _contexts: tuple = field(init=False, repr=False, compare=False)  # by gps_outage
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "schedule", SensorSchedule(
             self.params, self.physics_rate_hz, self.require_even_spacing))
+        object.__setattr__(self, "_contexts", (SampleContext(self.gravity_m_s2, False),
+                                               SampleContext(self.gravity_m_s2, True)))
 
     def initial_state(self, rng: np.random.Generator | None = None) -> SensorState:
         """Turn-on states (the IMU's biases) drawn from rng (zero without one), no readings."""
@@ -66,7 +69,7 @@ class SensorSuite:
              gps_outage: bool = False) -> tuple[SensorFrame, SensorState]:
         """The readings due at physics step k (truth after that step) and the new state."""
         due, fields_updated = self.schedule.due_with_bits(k)
-        context = SampleContext(self.gravity_m_s2, gps_outage)
+        context = self._contexts[bool(gps_outage)]
         readings, states, last = {}, dict(state.states), dict(state.last)
         for model, is_due in zip(MODELS, due):
             reading = None
