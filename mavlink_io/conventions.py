@@ -14,7 +14,9 @@ import math
 import numpy as np
 
 EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius, for the flat-earth map around home
-FLIP = np.array([-1.0, 1.0, -1.0])  # XYZ -> NED and x2y2z2 -> FRD, component-wise
+FLIP_SIGNS = (-1.0, 1.0, -1.0)  # XYZ -> NED and x2y2z2 -> FRD, component-wise (compiled
+# kernels hold the tuple as a constant)
+FLIP = np.array(FLIP_SIGNS)
 
 
 def to_ned(v_xyz) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""Read-only float vectors, so frozen readings and states cannot be changed through an array."""
+"""Read-only float vectors, so frozen readings and states cannot be changed through an array,
+and the contiguous float64 arrays the compiled sensor kernels take."""
 
 from __future__ import annotations
 
@@ -21,3 +22,8 @@ def frozen(out: np.ndarray) -> np.ndarray:
     """A kernel's fresh output array, made read-only in place (its views then need no copy)."""
     out.flags.writeable = False
     return out
+
+
+def f64(a) -> np.ndarray:
+    """`a` as a contiguous float64 array (no copy when it already is one): a kernel's input."""
+    return np.ascontiguousarray(a, dtype=np.float64)

@@ -16,9 +16,9 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from mavlink_io.conventions import FLIP, to_frd
+from mavlink_io.conventions import FLIP_SIGNS, to_frd
 
-from ._arrays import frozen, frozen_vector
+from ._arrays import f64, frozen, frozen_vector
 from .params import ImuParams
 
 MODEL_GRAVITY_M_S2 = 9.81  # the model's g (EnvironmentParams default), not standard gravity
@@ -85,7 +85,7 @@ def imu_sample(truth, params: ImuParams, state: ImuState, rng: np.random.Generat
     if not dt > 0.0:
         raise ValueError(f"dt_s = {dt_s!r} s must be > 0")
     out = frozen(_imu_kernel(
-        _f64(truth.acceleration_m_s2), _f64(truth.c_f), _f64(truth.omega_body_rad_s),
+        f64(truth.acceleration_m_s2), f64(truth.c_f), f64(truth.omega_body_rad_s),
         state.accel_bias_frd_m_s2, state.gyro_bias_frd_rad_s, float(gravity_m_s2),
         math.sqrt(dt), *_floats(params), rng.standard_normal(12)))
     return ImuReading(float(truth.t_s), out[0:3], out[3:6]), ImuState(out[6:9], out[9:12])
@@ -104,16 +104,12 @@ def _imu_kernel(a, c_f, omega, accel_bias, gyro_bias, g, root_dt, accel_walk, gy
     for i in range(3):
         accel_bias_i = accel_bias[i] + accel_walk * root_dt * z[6 + i]
         gyro_bias_i = gyro_bias[i] + gyro_walk * root_dt * z[9 + i]
-        value = _FRD_SIGN[i] * f_frame[i] + accel_bias_i + accel_white / root_dt * z[i]
+        value = FLIP_SIGNS[i] * f_frame[i] + accel_bias_i + accel_white / root_dt * z[i]
         out[i] = min(max(value, -accel_range), accel_range)
-        value = _FRD_SIGN[i] * omega[i] + gyro_bias_i + gyro_white / root_dt * z[3 + i]
+        value = FLIP_SIGNS[i] * omega[i] + gyro_bias_i + gyro_white / root_dt * z[3 + i]
         out[3 + i] = min(max(value, -gyro_range), gyro_range)
         out[6 + i], out[9 + i] = accel_bias_i, gyro_bias_i
     return out
-
-
-_FRD_SIGN = (-1.0, 1.0, -1.0)  # conventions.to_frd, as a tuple the kernel holds as a constant
-assert _FRD_SIGN == tuple(FLIP.tolist()), "the kernel's FRD signs are conventions.FLIP"
 
 
 @lru_cache(maxsize=16)
@@ -125,7 +121,3 @@ def _floats(p: ImuParams) -> tuple[float, ...]:
             float(p.accel_noise_density_m_s2_per_rt_hz),
             float(p.gyro_noise_density_rad_s_per_rt_hz), float(p.accel_range_m_s2),
             float(p.gyro_range_rad_s))
-
-
-def _f64(a) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=np.float64)

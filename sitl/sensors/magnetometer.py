@@ -10,9 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from mavlink_io.conventions import FLIP, from_ned, to_frd
+from mavlink_io.conventions import FLIP_SIGNS, from_ned, to_frd
 
-from ._arrays import frozen, frozen_vector
+from ._arrays import f64, frozen, frozen_vector
 from .params import MagnetometerParams
 
 
@@ -36,8 +36,8 @@ def mag_sample(truth, params: MagnetometerParams, rng: np.random.Generator) -> M
     """Earth field in FRD plus per-axis white noise (always draws 3 standard normals)."""
     z = rng.standard_normal(3)
     north, east, down = params.earth_field_ned_gauss
-    field_frd = _mag_kernel(np.ascontiguousarray(truth.c_f, dtype=np.float64), float(north),
-                            float(east), float(down), float(params.noise_sigma_gauss), z)
+    field_frd = _mag_kernel(f64(truth.c_f), float(north), float(east), float(down),
+                            float(params.noise_sigma_gauss), z)
     return MagReading(float(truth.t_s), frozen(field_frd))
 
 
@@ -45,12 +45,8 @@ def mag_sample(truth, params: MagnetometerParams, rng: np.random.Generator) -> M
 def _mag_kernel(c_f, north, east, down, sigma, z):
     """mag_sample's arithmetic, compiled: ned_to_frd(c_f, field) + sigma z element by element
     (tests/test_sensors.py checks the two agree)."""
-    frame = c_f @ np.array((_FRD_SIGN[0] * north, east, _FRD_SIGN[2] * down))
+    frame = c_f @ np.array((FLIP_SIGNS[0] * north, east, FLIP_SIGNS[2] * down))
     out = np.empty(3)
     for i in range(3):
-        out[i] = _FRD_SIGN[i] * frame[i] + sigma * z[i]
+        out[i] = FLIP_SIGNS[i] * frame[i] + sigma * z[i]
     return out
-
-
-_FRD_SIGN = (-1.0, 1.0, -1.0)  # conventions.FLIP (from_ned and to_frd), as a kernel constant
-assert _FRD_SIGN == tuple(FLIP.tolist()), "the kernel's FRD signs are conventions.FLIP"
