@@ -77,6 +77,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sign the ground-station link (MAVLink 2): FILE holds 64 hex digits "
                         "or a passphrase (MAVProxy's `signing setup`); unsigned or wrongly "
                         "signed messages but HEARTBEAT are then refused")
+    p.add_argument("--answer-every-sample", action="store_true",
+                   help="answer every HIL_SENSOR, as PX4's lockstep does, instead of only the "
+                        "control ticks' samples with a HIL_NEXT that names the next one "
+                        "(batched lockstep: the same trajectory, fewer datagrams)")
     p.add_argument("--stats", metavar="FILE", help="write loop statistics as JSON on exit")
     return p
 
@@ -137,7 +141,7 @@ def _options(args) -> tuple[FcOptions, dict]:
                         armed=not args.disarmed, initial_brakes_nm=_brakes(args.initial_brakes),
                         duration_s=args.duration, idle_exit_s=args.idle_exit,
                         param_file=args.param_file, gcs_timeout_s=args.gcs_timeout,
-                        signing_key=key,
+                        signing_key=key, batched_lockstep=not args.answer_every_sample,
                         system_id=instance_system_id(args.instance, args.sysid))
     return options, _parameters(args.param_file)
 

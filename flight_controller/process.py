@@ -18,9 +18,12 @@ torques until the filter has settled again, then resumes from its integrators.
 Sensor faults (sensor_health.py): a stuck or silent magnetometer, barometer or GPS is left out
 of the filter until it is healthy again (the attitude rests on the others); a stuck or silent
 IMU leaves nothing to propagate on, so the torques are held and, once it is back, the estimator
-restarts and control resumes when it has settled. Each transition is reported by STATUSTEXT. Every
-HIL_SENSOR is answered with the controls for its time_usec; a resent (duplicate) one gets the
-same answer again without touching the filter or the integrators; time going backwards means
+restarts and control resumes when it has settled. Each transition is reported by STATUSTEXT.
+HIL_SENSOR is answered with the controls for its time_usec: the first sample and each control
+tick's after the tick, with a HIL_NEXT naming the next tick (batched lockstep), or with
+`batched_lockstep` off every sample, before the filter runs on it (docs/interfaces.md,
+Lockstep); a resent (duplicate) sample gets the same answer again, or is passed over, without
+touching the filter or the integrators; time going backwards means
 the SITL restarted, so the filter and the integrators are reset. The controller runs at its own
 rate (100 Hz by default) on the estimate, holding its torques between updates.
 """
@@ -36,7 +39,7 @@ import numpy as np
 
 from mavlink_io import conventions
 from mavlink_io.endpoint import MavlinkEndpoint, mavlink, mavlink_text
-from mavlink_io.hil import encode_controls
+from mavlink_io.hil import encode_controls, next_tick
 from mavlink_io.histogram import LatencyHistogram
 from mavlink_io.identity import (
     FC_COMPONENT_ID,
@@ -64,7 +67,7 @@ from .sim_relay import SimRelay
 from .sitl_commands import SitlCommands
 
 SETTLE_LIMIT_S = 30.0  # simulated seconds after the filter starts: control even if unsettled
-SPIN_STREAK = 10  # quick samples in a row that mean the lockstep runs flat out
+SPIN_STREAK = 10  # quick sensor arrivals in a row that mean the lockstep runs flat out
 SERVICE_S = 0.001  # stations are served this often: telemetry rates are wall-clock anyway
 MAX_PROPAGATE_S = 0.02  # the filter predicts at least this often, whatever the sensor rates
 SENSOR_GAP_S = 0.25  # a jump in sensor time larger than this restarts the estimator
@@ -88,6 +91,7 @@ class FcOptions:
     sensor_timeout_s: float = 0.5  # no HIL_SENSOR this long (wall) = sensors lost
     system_id: int = SYSTEM_ID  # 1 + instance unless given
     failure_injection: bool = True  # SYS_FAILURE_EN: a simulator is for injecting failures
+    batched_lockstep: bool = True  # answer the control ticks' samples only (HIL_NEXT, above)
 
 
 CHECKED_FIELDS = tuple(f for spec in HIL_SENSOR_SPECS for f in spec.watched)
@@ -133,8 +137,11 @@ class FlightController:
         self.controlling = False
         self.time_usec: int | None = None
         self.ekf_start_usec: int | None = None
-        self.reply = None
-        self.next_control_usec = 0
+        self.reply: list | None = None  # the last answer, sent again to a resent sample
+        self.replied_usec: int | None = None  # the sample it answered
+        self.window_usec: int | None = None  # batched: the first sample after that answer
+        self.next_control_usec: int | None = None  # the next control tick (from the first
+        # sample on: the next multiple of the control period after it)
         self.last_gps = None
         self.control_periods = LatencyHistogram()  # wall-clock s between control updates
         self._last_control_wall: float | None = None
@@ -195,16 +202,18 @@ class FlightController:
                     mavlink.MAV_TYPE_GENERIC, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0,
                     mavlink.MAV_STATE_ACTIVE))
                 next_beat = now + 1.0
+            sensors = False
             for msg, address, _ in self.hil.receive(0.05, spin_s=self._spin_s()):
                 if address != self.hil.remote:
                     self.foreign_hil_frames += 1  # only the SITL speaks on the HIL link
                     continue
-                if msg.get_type() == "HIL_SENSOR":
-                    now = time.monotonic()
-                    quick = last_sensor_wall is not None and now - last_sensor_wall < SPIN_S
-                    self._quick_sensors = self._quick_sensors + 1 if quick else 0
-                    last_sensor_wall = now
+                sensors = sensors or msg.get_type() == "HIL_SENSOR"
                 self._on_hil(msg)
+            if sensors:  # counted per arrival, not per sample: a batch's samples come at once
+                now = time.monotonic()
+                quick = last_sensor_wall is not None and now - last_sensor_wall < SPIN_S
+                self._quick_sensors = self._quick_sensors + 1 if quick else 0
+                last_sensor_wall = now
             if now >= next_service:  # the stations' side, at most every SERVICE_S (wall)
                 next_service = now + SERVICE_S
                 if last_sensor_wall is not None:
@@ -217,8 +226,9 @@ class FlightController:
 
     def _spin_s(self) -> float:
         """Spin for the next sensors only in a run as fast as the lockstep goes: once the last
-        SPIN_STREAK samples all came within SPIN_S of each other. A paced run (its slices of
-        a few steps, then a pause) never gets there and sleeps, leaving the core free."""
+        SPIN_STREAK arrivals of sensors all came within SPIN_S of each other. A paced run (its
+        slices of a few steps, then a pause) never gets there and sleeps, leaving the core
+        free."""
         return SPIN_S if self._quick_sensors >= SPIN_STREAK else 0.0
 
     def _on_hil(self, msg) -> None:
@@ -273,8 +283,7 @@ class FlightController:
     # --- one sensor sample ------------------------------------------------------------------
     def on_sensor(self, msg) -> None:
         t = int(msg.time_usec)
-        if t == self.time_usec and self.reply is not None:
-            self.hil.send(self.reply)  # a resend: same question, same answer
+        if self._resent(t):
             return
         if self.time_usec is None and self._initial_brakes() is None:
             self.warn("no trim brakes (the SITL told none and no --initial-brakes was given): "
@@ -288,11 +297,15 @@ class FlightController:
             self.reset()
         elif self.time_usec is not None and (t - self.time_usec) * 1e-6 > SENSOR_GAP_S:
             self._restart_estimator((t - self.time_usec) * 1e-6)
+        if self.replied_usec == self.time_usec:
+            self.window_usec = t
         self.time_usec = t
         clock = self.clock
         clock.lap("other messages")
-        self._answer(t)
-        clock.lap("reply")
+        batched = self.options.batched_lockstep
+        if not batched:
+            self._answer(t)
+            clock.lap("reply")
         if _finite_sensor(msg):
             self._observe(msg, t * 1e-6)
             clock.lap("sensor health")
@@ -305,22 +318,56 @@ class FlightController:
         if not self.controlling and self._ready_to_control(t):
             self.controlling = True
             self.face.statustext(f"FC: estimator settled at t = {t * 1e-6:.1f} s, control on")
-        if t >= self.next_control_usec and self.controlling:
+        first = self.next_control_usec is None  # the first sample is no tick
+        tick = not first and t >= self.next_control_usec
+        if tick and self.controlling:
             self._control()
-            period = int(round(1e6 / self.autopilot.rate_hz))
-            while self.next_control_usec <= t:  # an absolute schedule: 100 Hz on average
-                self.next_control_usec += period
+        if first or tick:
+            self._schedule_next_tick(t)
         clock.lap("control")
+        if batched and (first or tick):  # the first answer: the initial brakes, as sample by
+            self._answer(t, next_tick(self.hil.mav, t, self.next_control_usec))  # sample
+            clock.lap("reply")
         clock.step()
 
-    def _answer(self, t_usec: int) -> None:
-        """The answer to the sample of t_usec goes out before the filter and the control law
-        work on it, with the torques of the last control tick: the SITL integrates while they
-        run, and a tick's new torques go out with the next answer (docs/interfaces.md,
-        Lockstep: the flight controller's side)."""
+    def _schedule_next_tick(self, t_usec: int) -> None:
+        """The ticks keep to the control period's grid (100 Hz on average: 8 or 12 ms apart on
+        the 4 ms samples), whether the control law is on or not, so they fall on the same
+        samples however control started (batched lockstep announces them)."""
+        period = int(round(1e6 / self.autopilot.rate_hz))
+        self.next_control_usec = (t_usec // period + 1) * period
+
+    def _resent(self, t: int) -> bool:
+        """A sample seen before: the SITL resends what it has no answer to. The answered one
+        gets the same answer again; the others of a resent batch are passed over. Neither
+        touches the filter or the integrators."""
+        if self.time_usec is None or t > self.time_usec:
+            return False
+        if t == self.replied_usec and self.reply is not None:
+            self._send_reply()
+            return True
+        if t == self.time_usec:  # no tick's, yet the SITL waits for it (out of step after a
+            self._answer(t, next_tick(self.hil.mav, t, self.next_control_usec))  # lockstep
+            return True  # loss): answered now, with the tick that brings it back in step
+        window = self.time_usec if self.window_usec is None else self.window_usec
+        return window <= t
+
+    def _answer(self, t_usec: int, *before) -> None:
+        """The answer to the sample of t_usec, with the torques of the last control tick.
+        Sample by sample it goes out before the filter and the control law work on the sample:
+        the SITL integrates while they run, and a tick's new torques go out with the next
+        answer. Batched, only a tick's sample is answered, after its tick, with the HIL_NEXT
+        that names the next (docs/interfaces.md, Lockstep: the flight controller's side)."""
         brakes = self.u if self.armed else np.zeros(4)
-        self.reply = encode_controls(self.hil.mav, t_usec, brakes, armed=self.armed)
-        self.hil.send(self.reply)
+        self.reply = [*before, encode_controls(self.hil.mav, t_usec, brakes, armed=self.armed)]
+        self.replied_usec = t_usec
+        self._send_reply()
+
+    def _send_reply(self) -> None:
+        if len(self.reply) == 1:
+            self.hil.send(self.reply[0])
+        elif self.hil.remote is not None:  # one datagram: HIL_NEXT, then the answer
+            self.hil.send_bytes(b"".join(self.hil.pack(m) for m in self.reply), self.hil.remote)
 
     def _restart_estimator(self, gap_s: float, why: str = "") -> None:
         """After a gap the filter's state is stale: start it again, hold the torques meanwhile."""
@@ -344,7 +391,7 @@ class FlightController:
             if msg.fields_updated & spec.fresh_bits:
                 health.observe(spec.name, t_s, tuple(getattr(msg, f) for f in spec.watched))
         gps = self.last_gps
-        if gps is not None and gps.fix_type >= 3:
+        if gps is not None and gps.fix_type >= 3 and gps.time_usec == self.time_usec:
             health.observe("gps", t_s, tuple(getattr(gps, f) for f in BY_NAME["gps"].watched))
         imu_was_healthy = health.healthy("imu")
         for event in health.update(t_s):
@@ -357,7 +404,8 @@ class FlightController:
         mag = (msg.xmag, msg.ymag, msg.zmag)
         gps, health = self.last_gps, self.health
         self.last_gps = None
-        gps_ok = gps is not None and gps.fix_type >= 3 and health.healthy("gps")
+        gps_ok = (gps is not None and gps.time_usec == t_usec  # this sample's fix (a resent
+                  and gps.fix_type >= 3 and health.healthy("gps"))  # datagram repeats one)
         if not self.ekf.initialised:
             if gps_ok and health.healthy("imu") and health.healthy("magnetometer"):
                 self.ekf.initialise(accel, mag, self._gps_position(gps), self._gps_velocity(gps))

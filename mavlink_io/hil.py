@@ -28,6 +28,7 @@ import numpy as np
 from . import conventions
 from .endpoint import mavlink, saturate, saturate_int16
 from .identity import (
+    HIL_NEXT_NAME,
     LOCKSTEP_FLAG,
     ROTOR_RPM_NAMES,
     TETHER_TENSION_NAME,
@@ -47,10 +48,12 @@ class Controls:
     armed: bool
     lockstep: bool
     clamped: int  # how many of the four channels were out of range
+    next_tick_usec: int | None = None  # batched lockstep: the next sample to be answered
 
 
-def decode_controls(msg) -> Controls:
-    """Validated braking torques from a HIL_ACTUATOR_CONTROLS message."""
+def decode_controls(msg, next_tick_delta_usec: int | None = None) -> Controls:
+    """Validated braking torques from a HIL_ACTUATOR_CONTROLS message; next_tick_delta_usec is
+    the value of the HIL_NEXT that came before it, if one did (batched lockstep)."""
     raw = list(msg.controls[:4])
     clamped = 0
     u = np.zeros(4)
@@ -66,7 +69,9 @@ def decode_controls(msg) -> Controls:
     armed = bool(msg.mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
     if not armed:
         u[:] = 0.0
-    return Controls(int(msg.time_usec), u, armed, bool(msg.flags & LOCKSTEP_FLAG), clamped)
+    time_usec = int(msg.time_usec)
+    next_tick = None if next_tick_delta_usec is None else time_usec + next_tick_delta_usec
+    return Controls(time_usec, u, armed, bool(msg.flags & LOCKSTEP_FLAG), clamped, next_tick)
 
 
 def encode_controls(mav, time_usec: int, brakes_nm, armed: bool = True, lockstep: bool = True):
@@ -77,6 +82,13 @@ def encode_controls(mav, time_usec: int, brakes_nm, armed: bool = True, lockstep
     mode = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
     return mav.hil_actuator_controls_encode(time_usec, controls, mode,
                                             LOCKSTEP_FLAG if lockstep else 0)
+
+
+def next_tick(mav, time_usec: int, next_tick_usec: int):
+    """Batched lockstep: the NAMED_VALUE_INT HIL_NEXT that goes before the answer to time_usec,
+    announcing that the next answer will be to the first sample at or after next_tick_usec."""
+    return mav.named_value_int_encode(int(time_usec // 1000) & 0xFFFFFFFF,
+                                      HIL_NEXT_NAME.encode(), int(next_tick_usec - time_usec))
 
 
 def state_quaternion(mav, time_usec: int, truth, home, gravity_m_s2: float):

@@ -40,6 +40,10 @@ HOME = (28.6024, -81.2001, 30.0)  # the anchor: lat deg, lon deg, alt m AMSL (UC
 # --- the HIL link -----------------------------------------------------------------------------
 TORQUE_LIMIT_NM = 1.0  # HIL_ACTUATOR_CONTROLS.controls[i] = u_i / TORQUE_LIMIT_NM, in [-1, 0]
 LOCKSTEP_FLAG = 1  # HIL_ACTUATOR_CONTROLS.flags bit: the answer to the step it names
+# Batched lockstep (docs/interfaces.md): a NAMED_VALUE_INT of this name before an answer says
+# the flight controller's next tick comes at the first sample at least `value` us later; the
+# SITL sends the samples up to that one in one datagram and waits for that answer only.
+HIL_NEXT_NAME = "HIL_NEXT"
 SPIN_S = 0.002  # lockstep answers usually come within this: poll without sleeping first
 TRUTH_QUATERNION_HZ = 50.0  # HIL_STATE_QUATERNION to the flight controller (for logs only)
 INSTRUMENTS_HZ = 10.0  # the tachometers and the tether load cell

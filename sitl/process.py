@@ -1,9 +1,9 @@
 """The SITL process: integrates the model, samples the sensors, speaks the HIL link.
 
 One loop, one thread. For each physics step k (dt = 4 ms, the 250 Hz IMU rate):
-    sample sensors from the truth at t_k -> obtain the controls for step k: the answer to the
-    sensors of step k-1 -> send HIL_SENSOR(t_k) (+ HIL_GPS, HIL_STATE_QUATERNION when due)
-    -> publish truth -> pace -> integrate to t_k+1 with those controls.
+    sample sensors from the truth at t_k -> publish the truth -> obtain the controls for step
+    k: the answer to the sensors of step k-1 -> send HIL_SENSOR(t_k) (+ HIL_GPS,
+    HIL_STATE_QUATERNION when due) -> pace -> integrate to t_k+1 with those controls.
 Controls act one physics step after their sensors (a transport delay of 4 ms, like a motor
 command's latency on a real vehicle): the flight controller computes its answer to t_k while
 the SITL integrates step k, so the two processes work at the same time instead of in turn,
@@ -12,9 +12,11 @@ Controls, by mode:
 - lockstep (once the flight controller has answered): before step k, wait for the
   HIL_ACTUATOR_CONTROLS echoing t_k-1, resending those sensors every `resend_s` (the flight
   controller has seen nothing newer, so a resend is never out of order); a lost packet costs a
-  delay, never a deadlock. If no answer comes within `lockstep_timeout_s` the brakes are
-  released, it is reported, and the SITL runs free in real time until the flight controller
-  answers again.
+  delay, never a deadlock. Batched (a flight controller that names its next tick with
+  HIL_NEXT): the samples up to that tick's go in one datagram and its answer, due two steps
+  later, is the only one waited for: the same trajectory (hil_outbox.py). If no answer comes
+  within `lockstep_timeout_s` the brakes are released, it is reported, and the SITL runs free
+  in real time until the flight controller answers again.
 - before the first answer: by default simulated time is held at t = 0 (sensors re-sent) until
   the flight controller answers, so a run does not depend on when the flight controller
   started (step 0 flies the trim brakes, the first answer acts from step 1); with `free_run` it
@@ -45,6 +47,7 @@ import numpy as np
 from mavlink_io.endpoint import (
     MavlinkEndpoint,
     mavlink,
+    mavlink_text,
     pack_in_sequence,
     spin_until_readable,
 )
@@ -58,6 +61,7 @@ from mavlink_io.hil import (
 )
 from mavlink_io.histogram import LatencyHistogram
 from mavlink_io.identity import (
+    HIL_NEXT_NAME,
     HIL_PORT,
     INSTRUMENTS_HZ,
     LOOPBACK,
@@ -73,6 +77,7 @@ from mavlink_io.step_clock import StepClock
 
 from . import vehicle_faults, winch_link
 from .failure_injection import InjectedFailures, command_arguments
+from .hil_outbox import HilOutbox, Sent
 from .model import winch
 from .model.model import DivergenceError, Model, StepResult
 from .model.packing import wind_vector
@@ -117,6 +122,7 @@ class SitlStats:
     lockstep_steps: int = 0
     lockstep_wall_s: float = 0.0  # wall time from the first lockstep step to the end
     resends: int = 0
+    sensor_datagrams: int = 0  # sent, resends not counted: one a step, or one a tick batched
     lockstep_losses: int = 0
     stale_controls: int = 0
     clamped_controls: int = 0
@@ -201,7 +207,7 @@ class Sitl:
         self._next_instruments = 0.0
         self._frozen: dict = {}  # stuck sensors' readings at onset
         self._heard_controls = False
-        self._sent = None  # (time_usec, packets) of the last sensors sent
+        self.outbox = HilOutbox()  # the sensors sent, held, and the answer awaited
         self._early = None  # the first answer, taken while the clock was held
         self._lockstep_started = None
         self._next_progress = None
@@ -273,18 +279,22 @@ class Sitl:
             clock.lap("sensors")
             packets = self._sensor_packets(time_usec, frame)
             clock.lap("HIL pack")
-            if self._sent is not None:  # this step's controls: the answer to the last sensors
-                self._obtain_controls(*self._sent)  # (the flight controller worked meanwhile)
+            self.stream.publish(self.truth)  # before the wait: the flight controller works on
+            clock.lap("truth stream")  # meanwhile
+            outbox = self.outbox
+            if outbox.answer_due(self.k, self.lockstep):  # this step's controls
+                self._obtain_controls(outbox.sent)  # (the flight controller worked meanwhile)
                 clock.lap("controls")
                 if self._stop:
                     break
-            self._send_to_fc(packets)
-            self._sent = (time_usec, packets)
+            outbox.add(self.k, time_usec, b"".join(packets))
+            sent = outbox.take(self.lockstep)
+            if sent is not None:
+                self._send_to_fc(sent.datagram)
+                self.stats.sensor_datagrams += 1
             clock.lap("HIL send")
-            self.stream.publish(self.truth)
-            clock.lap("truth stream")
             if not self.lockstep and not (opts.free_run or self.stats.lockstep_losses):
-                self._hold_for_first_answer(time_usec, packets)
+                self._hold_for_first_answer(outbox.sent)
                 clock.lap("controls")
                 if self._stop:
                     break
@@ -404,43 +414,47 @@ class Sitl:
                                              mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
                                              mavlink.MAV_STATE_ACTIVE)
 
-    def _send_to_fc(self, packets) -> None:
-        """One datagram per step: MAVLink frames may share a UDP datagram, and each sendto
-        costs more than packing."""
+    def _send_to_fc(self, datagram: bytes) -> None:
+        """A step's frames in one datagram (a batch's steps too): MAVLink frames may share a
+        UDP datagram, and each sendto costs more than packing."""
         if self.fc_address is not None:
-            self.hil.send_bytes(b"".join(packets), self.fc_address)
+            self.hil.send_bytes(datagram, self.fc_address)
 
-    def _obtain_controls(self, sent_usec: int, packets) -> None:
-        """The brakes for the coming step: the answer to the sensors sent at sent_usec (the
-        previous step's), waited for in lockstep, taken if already there in free run."""
+    def _obtain_controls(self, sent: Sent) -> None:
+        """The brakes for the coming step: the answer to the sensors sent last (HilOutbox says
+        when it is due), waited for in lockstep, taken if already there in free run."""
         opts = self.options
-        if self._early is not None and self._early.time_usec == sent_usec:
+        if self._early is not None and self._early.time_usec == sent.time_usec:
             controls, self._early = self._early, None  # came while the clock was held
         elif self.lockstep:
-            controls = self._wait_for_controls(sent_usec, packets, opts.lockstep_timeout_s)
+            controls = self._wait_for_controls(sent.time_usec, sent.datagram,
+                                               opts.lockstep_timeout_s)
             if controls is None and not self._stop:
                 self.lockstep = False
                 self.u = np.zeros(4)
+                self.outbox.lost()
                 self.stats.lockstep_losses += 1
                 self._statustext("SITL: flight controller silent, brakes released",
                                  mavlink.MAV_SEVERITY_WARNING)
         elif opts.free_run or self.stats.lockstep_losses:  # after a loss: carry on, in real time
             self._heard_controls = False
-            controls = self._poll(0.0, sent_usec)
+            controls = self._poll(0.0, sent.time_usec)
             self.lockstep = self._heard_controls  # from the next step on
         else:
             return
         if controls is not None:
             self.u = controls.brakes_nm
+            self.outbox.answered(controls.next_tick_usec)
 
-    def _hold_for_first_answer(self, time_usec: int, packets) -> None:
+    def _hold_for_first_answer(self, sent: Sent) -> None:
         """Before the flight controller's first answer the clock is held here (sensors re-sent);
         the answer is kept for the next step (controls act one step after their sensors)."""
-        self._early = self._wait_for_controls(time_usec, packets, None)
+        self._early = self._wait_for_controls(sent.time_usec, sent.datagram, None)
         self.lockstep = self._early is not None
 
-    def _wait_for_controls(self, time_usec: int, packets, timeout_s):
-        """The answer to step time_usec, resending `packets`; None on timeout or stop."""
+    def _wait_for_controls(self, time_usec: int, datagram: bytes, timeout_s):
+        """The answer to the sample of time_usec, resending `datagram`; None on timeout or
+        stop."""
         now = time.monotonic()
         deadline = None if timeout_s is None else now + timeout_s
         next_resend = now + self.options.resend_s
@@ -457,7 +471,7 @@ class Sitl:
                 next_resend = now + self.options.resend_s
                 if self.fc_address is not None:
                     self.stats.resends += 1
-                    self._send_to_fc(packets)
+                    self._send_to_fc(datagram)
             if now >= next_beat:  # keep the truth stream alive while the clock is held
                 next_beat = now + 1.0
                 self.truth_link.send(self._heartbeat())
@@ -481,7 +495,7 @@ class Sitl:
                     self.hil_params.send_value(name, self.fc_address)
         if self.hil.sock not in ready:
             return None
-        answer = None
+        answer = next_tick = None
         for msg, address, _ in self.hil.receive():
             if self.lockstep and address != self.fc_address:
                 self.stats.foreign_frames += 1  # one flight controller at a time (see run())
@@ -493,14 +507,17 @@ class Sitl:
                     self._on_sim_parameter(name)
                     self.stream.announce(name)  # changed through the flight controller
                 continue
-            if kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
+            if kind == "NAMED_VALUE_INT" and mavlink_text(msg.name) == HIL_NEXT_NAME:
+                next_tick = int(msg.value)  # batched lockstep: about the answer after it
+            elif kind == "HEARTBEAT" and msg.get_srcComponent() != SITL_COMPONENT_ID:
                 self.fc_address = address
             elif kind in ("COMMAND_LONG", "COMMAND_INT"):
                 self._command(msg, address)
             elif kind == "HIL_ACTUATOR_CONTROLS":
                 self.fc_address = address
                 self._heard_controls = True
-                controls = decode_controls(msg)
+                controls = decode_controls(msg, next_tick)
+                next_tick = None
                 if controls.time_usec != time_usec:
                     self.stats.stale_controls += 1
                     continue
