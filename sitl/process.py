@@ -265,6 +265,7 @@ class Sitl:
             clock.start()
             t = self.k * dt
             if opts.duration_s is not None and t >= opts.duration_s - 1e-9:
+                self._send_held_samples()
                 break
             time_usec = int(round(t * 1e6))
             was_lockstep = self.lockstep
@@ -419,6 +420,14 @@ class Sitl:
         UDP datagram, and each sendto costs more than packing."""
         if self.fc_address is not None:
             self.hil.send_bytes(datagram, self.fc_address)
+
+    def _send_held_samples(self) -> None:
+        """At the end of the flight the samples held for the next batch go out unanswered, so
+        the flight controller's clock reaches the last step, as it does sample by sample."""
+        sent = self.outbox.take(lockstep=False)
+        if sent is not None:
+            self._send_to_fc(sent.datagram)
+            self.stats.sensor_datagrams += 1
 
     def _obtain_controls(self, sent: Sent) -> None:
         """The brakes for the coming step: the answer to the sensors sent last (HilOutbox says

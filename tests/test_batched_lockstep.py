@@ -50,6 +50,8 @@ def test_one_datagram_per_tick_and_the_controller_flies(batched):
     ticks = DURATION_S * 100
     assert ticks - 2 <= sitl["sensor_datagrams"] <= ticks + 2  # not one per step: 2.5 x fewer
     assert fc["control_updates"] > 300  # the PI loops act on the trajectory compared below
+    assert fc["sim_time_s"] == pytest.approx((steps - 1) * 0.004)  # the held samples went
+    # out at the end: the flight controller saw the last step, as sample by sample
 
 
 def test_the_same_trajectory_as_sample_by_sample(tmp_path, batched):
