@@ -1,8 +1,13 @@
-"""The suite's soak: scenarios/soak.toml cut to half a simulated hour (the pitch reference
-stepping every five minutes instead of every hour), flown through the whole chain at --speed
-max in lockstep. Every process's memory, sampled each simulated minute, must stay flat after
-the warm-up, and the post-run analysis must stay small. This is a leak detector with a coarse
-bound: the six-hour soak documented in docs/reliability.md measures the growth itself."""
+"""The suite's soak: scenarios/soak.toml cut to a quarter of a simulated hour (the pitch
+reference stepping every five minutes instead of every hour), flown through the whole chain at
+--speed max in lockstep. Every process's memory, sampled each simulated minute, must stay flat
+after the warm-up (a quarter of the run), and the post-run analysis must stay small. This is a
+leak detector with a coarse bound: the six-hour soak documented in docs/reliability.md
+measures the growth itself. A quarter hour resolves it: the RSS moves in 4 kB pages, 0.02 MB
+per hour over the 675 s fitted; the station's growth after the warm-up measured 0.86 MB per
+hour here (its buffers still settling), 0.52 over half an hour and 0.19 over six, the SITL's
+and the flight controller's 0.00, against the 4 MB bound; a leak of a record per step (about
+100 bytes at 250 Hz, 90 MB per hour) shows within a simulated minute."""
 
 from __future__ import annotations
 
@@ -16,11 +21,11 @@ import pytest
 
 from tests.sitl_harness import ROOT, autogyro
 
-pytestmark = pytest.mark.slow  # ~6 min of wall time on two cores
-SOAK_S = 1800
+pytestmark = pytest.mark.slow  # 1.6 min of wall time alone, about 4 beside another worker
+SOAK_S = 900
 STEP_EVERY_S = 300
-LEAK_MB_PER_H = 4.0  # measured 0.5 (station), 0.0 (SITL, FC); 8 with the log's old index
-ANALYSIS_MB = 150.0  # measured 79 (log pass and figures); the old full load: ~300 per hour
+LEAK_MB_PER_H = 4.0  # measured 0.86 (station), 0.0 (SITL, FC); 8 with the log's old index
+ANALYSIS_MB = 150.0  # measured 79 in 30 min (log pass, figures); the old full load: ~300/h
 PROCESSES = ("station", "sitl", "fc")
 
 
@@ -68,13 +73,15 @@ def test_memory_is_sampled_every_simulated_minute(soak):
 
 def test_no_process_grows_after_the_warm_up(soak):
     memory = soak[0]["chain"]["memory"]
-    assert memory["samples"] >= SOAK_S / 60 and memory["warm_up_s"] == pytest.approx(450.0, abs=1.0)
+    assert memory["samples"] >= SOAK_S / 60
+    assert memory["warm_up_s"] == pytest.approx(SOAK_S / 4, abs=1.0)
     for name in PROCESSES:
         figures = memory["processes"][name]
         growth = figures["growth_mb_per_h"]
         assert growth is not None and math.isfinite(growth), name
         assert growth < LEAK_MB_PER_H, (name, figures)
-    assert "memory growth per simulated hour after 450 s" in soak[2]  # told, not only filed
+    told = f"memory growth per simulated hour after {SOAK_S // 4} s"
+    assert told in soak[2]  # told, not only filed
 
 
 def test_the_analysis_stays_small(soak):
