@@ -21,7 +21,7 @@ import pytest
 
 from tests.sitl_harness import ROOT, autogyro
 
-pytestmark = pytest.mark.slow  # 1.6 min of wall time alone, about 4 beside another worker
+pytestmark = pytest.mark.slow  # 1.6 min of wall time alone, 4 to 7 beside another worker
 SOAK_S = 900
 STEP_EVERY_S = 300
 LEAK_MB_PER_H = 4.0  # measured 0.86 (station), 0.0 (SITL, FC); 8 with the log's old index
