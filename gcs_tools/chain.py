@@ -34,6 +34,7 @@ from sitl.model.params import params_to_dict
 from . import processes
 from .flight_log import FlightLog
 from .ground_station import ScriptedStation
+from .interrupt import deferred_interrupt
 from .memory_watch import MemoryWatch
 from .scenario import Scenario
 from .scene import SCHEMAS, Scene
@@ -156,15 +157,19 @@ def run_chain(scenario: Scenario, out: Path, speed: str = "max",
     chain = Chain(scenario, out, ChainOptions(speed, tuple(station_ports), fc_command,
                                               log_split_mb=log_split_mb,
                                               log_split_s=log_split_s), progress)
-    try:
-        chain.start()
-        chain.fly()
-    except (processes.ProcessError, ChainFailure) as err:
-        chain.failure = str(err)
-    except KeyboardInterrupt:
-        chain.failure = INTERRUPTED
-    finally:
-        result = chain.stop()
+    with deferred_interrupt() as interrupted:  # never inside a log write: a half record
+        try:
+            chain.start()
+            if not interrupted():
+                chain.fly(interrupted)
+        except (processes.ProcessError, ChainFailure) as err:
+            chain.failure = str(err)  # Ctrl-C reaches the children too: they die of it
+        except KeyboardInterrupt:  # off the main thread, where it cannot be deferred
+            chain.failure = INTERRUPTED
+        finally:
+            if interrupted():
+                chain.failure = INTERRUPTED
+            result = chain.stop()
     return result
 
 
@@ -294,9 +299,10 @@ class Chain:
         return self._result
 
     # --- flying -------------------------------------------------------------------------------
-    def fly(self) -> None:
-        """Flies to the scenario's duration (the scripted run). Raises ChainFailure."""
-        while self.t_s < self.scenario.duration_s - 0.05:
+    def fly(self, interrupted: Callable[[], bool] = lambda: False) -> None:
+        """Flies to the scenario's duration (the scripted run), or until interrupted() (Ctrl-C,
+        looked at between steps). Raises ChainFailure."""
+        while self.t_s < self.scenario.duration_s - 0.05 and not interrupted():
             if self.step():
                 break
         self._report_progress(force=True)

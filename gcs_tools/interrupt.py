@@ -1,8 +1,9 @@
 """Ctrl-C taken between steps, never inside compiled code.
 
 A KeyboardInterrupt raised while Numba code runs (or while it loads its cache) surfaces as a
-SystemError from deep inside the dispatcher, not as the interrupt it was. So a long loop in the
-main thread swaps SIGINT for a flag and looks at the flag between steps.
+SystemError from deep inside the dispatcher, not as the interrupt it was; raised inside the
+MCAP writer it leaves half a record in the log. So a long loop in the main thread swaps SIGINT
+for a flag and looks at the flag between steps.
 """
 
 from __future__ import annotations

@@ -71,3 +71,38 @@ def test_sigusr1_prints_the_stacks_and_the_run_goes_on(tmp_path):
     assert proc.returncode == 0, out + err
     assert "(most recent call first)" in err and "gcs_tools/offline.py" in err, err
     assert json.loads((tmp_path / "summary.json").read_text())["passed"] is True
+
+
+CTRL_C_INSIDE_A_LOG_WRITE = """
+import os, signal, sys
+from mcap.data_stream import RecordBuilder
+from gcs_tools.cli import main
+
+write8, calls = RecordBuilder.write8, [0]
+def interrupting_write8(self, value):  # Ctrl-C between a message's fields, once in flight
+    calls[0] += 1
+    if calls[0] == 20000:
+        os.kill(os.getpid(), signal.SIGINT)
+    return write8(self, value)
+RecordBuilder.write8 = interrupting_write8
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_ctrl_c_inside_a_log_write_leaves_a_whole_log(tmp_path):
+    """A chain run's Ctrl-C lands wherever the station is; inside the log writer (between a
+    message's fields, as here) it once left a chunk with half a record that the run's own
+    analysis could not read. The run now takes Ctrl-C between steps: exit 130, every record
+    of the log readable, the summary `interrupted`."""
+    proc = subprocess.run([sys.executable, "-c", CTRL_C_INSIDE_A_LOG_WRITE, "run",
+                           str(ROOT / "scenarios" / "smoke.toml"), "--out", str(tmp_path),
+                           "--quiet"], cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 130, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
+    from gcs_tools.flight_log import read_records
+
+    truth = read_records(tmp_path / "smoke.mcap", {"/truth"})["/truth"]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["outcome"] == "interrupted"
+    assert 1.0 < truth[-1]["t_s"] < 120.0 and len(truth) >= 10 * truth[-1]["t_s"] - 1
