@@ -119,10 +119,12 @@ def test_blackout_sensor_loss_detected_and_recovered(tmp_path, reliability):
     listener = Listener(truth_port)
     sitl = start_sitl(hil, truth_port, "--speed", "2", "--duration", "60", "--stats",
                       str(tmp_path / "sitl.json"))
-    proxy = start_proxy(proxy_port, hil, "--blackout", "8:3")
+    proxy = start_proxy(proxy_port, hil, "--blackout", "usr1:3")
     fc = start_fc(proxy_port, "--gcs-port", str(listener.station.port), *FC_ARGS,
                   "--stats", str(tmp_path / "fc.json"))
-    try:
+    try:  # the cut on an event, not a wall-clock time a loaded machine reaches before it
+        listener.pump(300, until=lambda s: s.said("control on") or sitl.poll() is not None)
+        proxy.send_signal(signal.SIGUSR1)
         listener.pump(300, until=lambda _: sitl.poll() is not None)
     finally:
         code, err = finish(sitl, timeout=120)

@@ -3,7 +3,9 @@ the SITL, and every datagram crosses with configurable loss, delay, duplication 
 
     python -m tests.faults.lossy_proxy --listen 5000 --sitl-port 4560 --loss 0.1
 
-A blackout (--blackout START:LENGTH) drops everything for a while, as a cut cable would.
+A blackout (--blackout START:LENGTH) drops everything for a while, as a cut cable would;
+START `usr1` starts it when the proxy gets SIGUSR1 (a test cuts the link on an event of the
+flight, not at a wall-clock time a loaded machine may reach before the event).
 Both directions get the same fault settings; each direction has its own generator drawn from
 the seed, so a run is reproducible as far as wall-clock timing allows. Reordering holds a
 datagram back by an extra 1-3 delay periods so that the next one overtakes it. Binds to
@@ -34,7 +36,8 @@ class LinkFaults:
     delay_s: float = 0.0  # added to every datagram
     duplicate: float = 0.0  # probability a datagram is sent twice
     reorder: float = 0.0  # probability a datagram is held back behind the next
-    blackout: tuple[float, float] | None = None  # (start, length) s after the first datagram
+    blackout: tuple[float | None, float] | None = None  # (start, length) s after the first
+    # datagram; start None: from SIGUSR1 (LossyProxy.start_blackout)
 
     def __post_init__(self):
         for name in ("loss", "duplicate", "reorder"):
@@ -71,17 +74,32 @@ class LossyProxy:
         self.queue: list = []  # (due, order, direction, data)
         self._order = 0
         self._first: float | None = None
+        self._blackout_from: float | None = None  # monotonic s
         self.counts = ProxyCounts()
         self._stop = False
 
     def stop(self, *_args) -> None:
         self._stop = True
 
+    def start_blackout(self, *_args) -> None:
+        """The blackout of --blackout usr1:LENGTH starts now."""
+        if self._blackout_from is None:
+            self._blackout_from = time.monotonic()
+
+    def _blacked_out(self, now: float) -> bool:
+        f = self.faults
+        if not f.blackout:
+            return False
+        if f.blackout[0] is not None and self._blackout_from is None:
+            self._blackout_from = self._first + f.blackout[0]
+        return self._blackout_from is not None and \
+            0.0 <= now - self._blackout_from < f.blackout[1]
+
     def _admit(self, direction: str, data: bytes, now: float) -> None:
         f, rng = self.faults, self.rng[direction]
         if self._first is None:
             self._first = now
-        if f.blackout and 0.0 <= now - self._first - f.blackout[0] < f.blackout[1]:
+        if self._blacked_out(now):
             self.counts.blacked_out += 1
             return
         if rng.random() < f.loss:
@@ -140,7 +158,8 @@ def main(argv=None) -> int:
     p.add_argument("--duplicate", type=float, default=0.0, help="duplication probability")
     p.add_argument("--reorder", type=float, default=0.0, help="reordering probability")
     p.add_argument("--blackout", metavar="START:LENGTH",
-                   help="drop everything for LENGTH s from START s after the first datagram")
+                   help="drop everything for LENGTH s from START s after the first datagram "
+                        "(START usr1: from when the proxy gets SIGUSR1)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--stats", metavar="FILE", help="write the counts as JSON on exit")
     args = p.parse_args(argv)
@@ -148,11 +167,12 @@ def main(argv=None) -> int:
         blackout = None
         if args.blackout:
             try:
-                blackout = tuple(float(v) for v in args.blackout.split(":"))
-                assert len(blackout) == 2 and blackout[0] >= 0 and blackout[1] > 0
+                start, length = args.blackout.split(":")
+                blackout = (None if start == "usr1" else float(start), float(length))
+                assert (blackout[0] is None or blackout[0] >= 0) and blackout[1] > 0
             except (ValueError, AssertionError):
                 raise ValueError(f"--blackout {args.blackout!r}: START:LENGTH in seconds, "
-                                 f"START >= 0, LENGTH > 0") from None
+                                 f"START >= 0 or usr1, LENGTH > 0") from None
         faults = LinkFaults(args.loss, args.delay_ms / 1000.0, args.duplicate, args.reorder,
                             blackout)
         proxy = LossyProxy(args.listen, args.sitl_port, faults, args.seed)
@@ -161,6 +181,7 @@ def main(argv=None) -> int:
         return 2
     signal.signal(signal.SIGTERM, proxy.stop)
     signal.signal(signal.SIGINT, proxy.stop)
+    signal.signal(signal.SIGUSR1, proxy.start_blackout)
     print(f"lossy_proxy: ready, {LOOPBACK}:{args.listen} <-> SITL {args.sitl_port}",
           file=sys.stderr, flush=True)
     try:
