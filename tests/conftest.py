@@ -97,7 +97,7 @@ def pytest_collection_modifyitems(config, items):
 
 def pytest_sessionstart(session):
     """With workers, compile the model once before they start (xdist starts them after this
-    hook): otherwise both compile at once, and a SITL started meanwhile compiles a third time,
+    hook): otherwise they all compile at once, and a SITL started meanwhile compiles again,
     which on two cores can outlast its ready timeout. Alone, the first test compiles it."""
     if _distributed(session.config):
         model = Model(VehicleParams())

@@ -576,7 +576,7 @@ COMMANDS: dict[str, Way] = {
         why=f"{NO_NEW_VENV}. The 4000-s scenario (10 minutes) is {CUT}."),
     "python3 -m venv .venv && .venv/bin/pip install -q -e \".[test]\" && .venv/bin/pip install "
     "-q --no-deps mavproxy && npm ci --prefix tests/mcap_js --silent && .venv/bin/ruff check . "
-    "&& .venv/bin/python -m pytest -n 2": Way(
+    "&& .venv/bin/python -m pytest -n 3": Way(
         installed_then(says(r"^All checks passed!$", r"^\d{3,} tests collected",
                             r"tests/test_readme_commands\.py::")),
         runs=INSTALL_CHECK + "'[test]' && {venv}/pip install --dry-run --no-index -q --no-deps "
