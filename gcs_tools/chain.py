@@ -160,8 +160,7 @@ def run_chain(scenario: Scenario, out: Path, speed: str = "max",
     with deferred_interrupt() as interrupted:  # never inside a log write: a half record
         try:
             chain.start()
-            if not interrupted():
-                chain.fly(interrupted)
+            chain.fly(interrupted)
         except (processes.ProcessError, ChainFailure) as err:
             chain.failure = str(err)  # Ctrl-C reaches the children too: they die of it
         except KeyboardInterrupt:  # off the main thread, where it cannot be deferred

@@ -281,21 +281,18 @@ def iter_records(where, topics) -> Iterator[tuple[str, dict]]:
     for path in log_files(where):
         with open(path, "rb") as f:
             reader = NonSeekingReader(f)
-            messages = reader.iter_messages(topics=list(topics), log_time_order=False)
             read = 0
-            while True:
-                try:
-                    _, channel, message = next(messages)
+            try:  # the caller's own errors stay in the caller: they are not raised here
+                for _, channel, message in reader.iter_messages(topics=list(topics),
+                                                                log_time_order=False):
                     record = orjson.loads(message.data)
-                except StopIteration:
-                    break
-                except Exception as err:  # noqa: BLE001 - damage of any kind, said as such
-                    raise LogError(f"{path}: damaged after {read} messages of "
-                                   f"{', '.join(sorted(topics))} ({type(err).__name__}: "
-                                   f"{err or 'cut short'}); `autogyro log recover {path}` "
-                                   f"salvages its whole chunks") from None
-                read += 1
-                yield channel.topic, record
+                    read += 1
+                    yield channel.topic, record
+            except Exception as err:  # noqa: BLE001 - damage of any kind, said as such
+                raise LogError(f"{path}: damaged after {read} messages of "
+                               f"{', '.join(sorted(topics))} ({type(err).__name__}: "
+                               f"{err or 'cut short'}); `autogyro log recover {path}` "
+                               f"salvages its whole chunks") from None
 
 
 def read_records(where, topics: set[str]) -> dict[str, list[dict]]:

@@ -86,20 +86,14 @@ class LossyProxy:
         if self._blackout_from is None:
             self._blackout_from = time.monotonic()
 
-    def _blacked_out(self, now: float) -> bool:
-        f = self.faults
-        if not f.blackout:
-            return False
-        if f.blackout[0] is not None and self._blackout_from is None:
-            self._blackout_from = self._first + f.blackout[0]
-        return self._blackout_from is not None and \
-            0.0 <= now - self._blackout_from < f.blackout[1]
-
     def _admit(self, direction: str, data: bytes, now: float) -> None:
         f, rng = self.faults, self.rng[direction]
         if self._first is None:
             self._first = now
-        if self._blacked_out(now):
+            if f.blackout and f.blackout[0] is not None:
+                self._blackout_from = now + f.blackout[0]
+        if self._blackout_from is not None and \
+                0.0 <= now - self._blackout_from < f.blackout[1]:
             self.counts.blacked_out += 1
             return
         if rng.random() < f.loss:
