@@ -5,10 +5,16 @@ from __future__ import annotations
 import sys
 import time
 
+# Off a terminal, at least a line a minute: CI services stop a job that prints nothing for a
+# while (CircleCI's no_output_timeout is 10 min by default), and a tenth of a simulated day's
+# soak takes 15-25 minutes here.
+LINE_EVERY_WALL_S = 60.0
+
 
 class Progress:
     """Progress on stderr: simulated time, real-time factor, current beta. A bar redrawn in
-    place on a terminal; a line every tenth of the run otherwise (logs stay readable)."""
+    place on a terminal; otherwise a line every tenth of the run and at least one a minute of
+    wall time (logs stay readable, and a long run is never silent for long)."""
 
     def __init__(self, duration: float, enabled: bool):
         self.duration, self.enabled = duration, enabled
@@ -16,6 +22,7 @@ class Progress:
         self.start = time.perf_counter()
         self.last_draw = -1.0
         self.next_line = 0.0
+        self.last_line = self.start
 
     def __call__(self, t: float, beta_deg: float) -> None:
         if not self.enabled:
@@ -28,8 +35,10 @@ class Progress:
             bar = "#" * int(30 * min(t, self.duration) / self.duration)
             sys.stderr.write(f"\r[{bar:<30}] {text}")
             sys.stderr.flush()
-        elif not self.tty and t >= self.next_line:
-            self.next_line += self.duration / 10.0
+        elif not self.tty and (t >= self.next_line or now - self.last_line >= LINE_EVERY_WALL_S):
+            if t >= self.next_line:
+                self.next_line += self.duration / 10.0
+            self.last_line = now
             sys.stderr.write(f"  {text}\n")
 
     def restart(self) -> None:
