@@ -34,6 +34,7 @@ from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
+from . import run_folder
 from .mcap_index_spool import spool_chunk_indexes
 
 PROFILE = "autogyro-sitl"
@@ -268,9 +269,25 @@ def log_files(where) -> list[Path]:
         return [check_log_file(where)]
     files = sorted(p for p in where.glob("*.mcap") if not p.name.endswith(".recovered.mcap"))
     if not files:
-        raise LogError(f"{where}: no .mcap log in this folder (a run's log is DIR/NAME.mcap, "
-                       f"or DIR/NAME.001.mcap ... if it rolled over)")
+        raise LogError(_no_log_in(where))
     return [check_log_file(p) for p in files]
+
+
+def _no_log_in(folder: Path) -> str:
+    """Why a folder has no finished log, in one line: a run still writing it, a run that was
+    killed (its NAME.mcap.part is left), or no run at all."""
+    parts = sorted(folder.glob("*.mcap.part"))
+    if not parts:
+        return (f"{folder}: no .mcap log in this folder (a run's log is DIR/NAME.mcap, or "
+                f"DIR/NAME.001.mcap ... if it rolled over)")
+    part = parts[-1]
+    salvage = f"`autogyro log recover {part}`"
+    pid = run_folder.holder(folder)
+    if pid is not None:
+        return (f"{folder}: its log is still being written by a run in progress (process "
+                f"{pid}), {part.name}; {salvage} copies out what it holds so far")
+    return (f"{folder}: only an unfinished log, {part.name}, from a run that did not finish; "
+            f"{salvage} salvages its whole chunks")
 
 
 def iter_records(where, topics) -> Iterator[tuple[str, dict]]:

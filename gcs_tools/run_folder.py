@@ -62,6 +62,21 @@ def claim(out: Path, option: str = "--out"):
     return lock
 
 
+def holder(out: Path) -> str | None:
+    """The process id of the run writing in `out` now, or None when no run holds it."""
+    try:
+        lock = open(out / LOCK_NAME)
+    except OSError:
+        return None
+    with lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return lock.read().strip() or "unknown"
+        fcntl.flock(lock, fcntl.LOCK_UN)
+        return None
+
+
 def keep_unfinished_log(out: Path, name: str) -> Path | None:
     """Moves an earlier run's unfinished log (NAME.mcap.part, or the part NAME.00k.mcap.part a
     rolled-over log was writing) aside; returns where it went (None: none). The finished parts

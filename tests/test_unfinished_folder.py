@@ -1,0 +1,58 @@
+"""A run folder without a finished log says why in one line: a run still writing it (the
+folder's lock is held: its process id, and that `autogyro log recover` copies out what the log
+holds so far), or a run that did not finish (its NAME.mcap.part is left to salvage)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from gcs_tools.flight_log import FlightLog, LogError, log_files, recover
+from gcs_tools.run_folder import claim, holder
+
+STEP_NS = 100_000_000
+
+
+def _log_being_written(folder, seconds: int) -> FlightLog:
+    log = FlightLog(folder / "run.mcap", {"run": {"seed": "1"}})
+    for k in range(seconds * 10):
+        log.record("/truth", k * STEP_NS, {"t_s": k * STEP_NS / 1e9})
+    log.flush()
+    return log
+
+
+def _why_no_log(folder) -> str:
+    with pytest.raises(LogError) as caught:
+        log_files(folder)
+    return str(caught.value)
+
+
+def test_a_run_in_progress_is_named_and_its_log_so_far_can_be_copied_out(tmp_path):
+    lock = claim(tmp_path)  # as `autogyro run` holds its folder
+    log = _log_being_written(tmp_path, seconds=5)
+    assert holder(tmp_path) == str(os.getpid())
+    why = _why_no_log(tmp_path)
+    part = tmp_path / "run.mcap.part"
+    assert f"still being written by a run in progress (process {os.getpid()})" in why
+    assert f"autogyro log recover {part}" in why and "so far" in why
+    copied = recover(part, tmp_path / "so_far.mcap")  # the advice works while it writes
+    assert copied.messages >= 40
+    log.close()
+    lock.close()
+
+
+def test_a_run_that_did_not_finish_leaves_a_part_to_salvage(tmp_path):
+    lock = claim(tmp_path)
+    _log_being_written(tmp_path, seconds=2)  # never closed: a run killed outright
+    lock.close()
+    assert holder(tmp_path) is None
+    why = _why_no_log(tmp_path)
+    assert "only an unfinished log, run.mcap.part" in why
+    assert f"autogyro log recover {tmp_path / 'run.mcap.part'}" in why
+    assert "in progress" not in why
+
+
+def test_a_folder_with_no_log_at_all_says_where_a_log_would_be(tmp_path):
+    assert holder(tmp_path) is None  # no lock file: no run
+    assert "no .mcap log in this folder" in _why_no_log(tmp_path)
