@@ -269,24 +269,26 @@ def log_files(where) -> list[Path]:
         return [check_log_file(where)]
     files = sorted(p for p in where.glob("*.mcap") if not p.name.endswith(".recovered.mcap"))
     if not files:
-        raise LogError(_no_log_in(where))
+        raise LogError(unfinished_log(where) or (
+            f"{where}: no .mcap log in this folder (a run's log is DIR/NAME.mcap, or "
+            f"DIR/NAME.001.mcap ... if it rolled over)"))
     return [check_log_file(p) for p in files]
 
 
-def _no_log_in(folder: Path) -> str:
-    """Why a folder has no finished log, in one line: a run still writing it, a run that was
-    killed (its NAME.mcap.part is left), or no run at all."""
+def unfinished_log(folder: Path) -> str | None:
+    """One line on a folder's unfinished log (NAME.mcap.part, or the part a rolled-over log is
+    writing), None if it has none: a run still writing it (the folder's lock is held) or a run
+    that did not finish."""
     parts = sorted(folder.glob("*.mcap.part"))
     if not parts:
-        return (f"{folder}: no .mcap log in this folder (a run's log is DIR/NAME.mcap, or "
-                f"DIR/NAME.001.mcap ... if it rolled over)")
+        return None
     part = parts[-1]
     salvage = f"`autogyro log recover {part}`"
     pid = run_folder.holder(folder)
     if pid is not None:
-        return (f"{folder}: its log is still being written by a run in progress (process "
-                f"{pid}), {part.name}; {salvage} copies out what it holds so far")
-    return (f"{folder}: only an unfinished log, {part.name}, from a run that did not finish; "
+        return (f"{folder}: {part.name} is still being written by a run in progress (process "
+                f"{pid}); {salvage} copies out what it holds so far")
+    return (f"{folder}: {part.name} is an unfinished log from a run that did not finish; "
             f"{salvage} salvages its whole chunks")
 
 

@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from .errors import UsageError
-from .flight_log import LogError, log_files, log_info, recover
+from .flight_log import LogError, log_files, log_info, recover, unfinished_log
 from .log_series import digest_log
 from .run_folder import claim
 
@@ -57,6 +57,10 @@ def _info(args) -> int:
         width = max(len(t) for t in total)
         for topic, count in sorted(total.items()):
             print(f"  {topic:<{width}}  {count:>9}")
+    if len(args.file) == 1 and Path(args.file[0]).is_dir():
+        note = unfinished_log(Path(args.file[0]))  # a rolled-over log's part being written
+        if note:
+            print(note)
     return 0
 
 

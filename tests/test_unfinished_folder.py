@@ -8,6 +8,7 @@ import os
 
 import pytest
 
+from gcs_tools.cli import main
 from gcs_tools.flight_log import FlightLog, LogError, log_files, recover
 from gcs_tools.run_folder import claim, holder
 
@@ -34,7 +35,8 @@ def test_a_run_in_progress_is_named_and_its_log_so_far_can_be_copied_out(tmp_pat
     assert holder(tmp_path) == str(os.getpid())
     why = _why_no_log(tmp_path)
     part = tmp_path / "run.mcap.part"
-    assert f"still being written by a run in progress (process {os.getpid()})" in why
+    assert f"run.mcap.part is still being written by a run in progress (process {os.getpid()})" \
+        in why
     assert f"autogyro log recover {part}" in why and "so far" in why
     copied = recover(part, tmp_path / "so_far.mcap")  # the advice works while it writes
     assert copied.messages >= 40
@@ -48,7 +50,7 @@ def test_a_run_that_did_not_finish_leaves_a_part_to_salvage(tmp_path):
     lock.close()
     assert holder(tmp_path) is None
     why = _why_no_log(tmp_path)
-    assert "only an unfinished log, run.mcap.part" in why
+    assert "run.mcap.part is an unfinished log from a run that did not finish" in why
     assert f"autogyro log recover {tmp_path / 'run.mcap.part'}" in why
     assert "in progress" not in why
 
@@ -56,3 +58,18 @@ def test_a_run_that_did_not_finish_leaves_a_part_to_salvage(tmp_path):
 def test_a_folder_with_no_log_at_all_says_where_a_log_would_be(tmp_path):
     assert holder(tmp_path) is None  # no lock file: no run
     assert "no .mcap log in this folder" in _why_no_log(tmp_path)
+
+
+def test_log_info_of_a_rolled_over_run_in_progress_names_the_part_being_written(tmp_path,
+                                                                                capsys):
+    lock = claim(tmp_path)
+    log = FlightLog(tmp_path / "run.mcap", {"run": {"seed": "1"}}, split_s=2.0)
+    for k in range(25):  # 2.5 s: the first part finished, the second being written
+        log.record("/truth", k * STEP_NS, {"t_s": k * STEP_NS / 1e9})
+        log.flush()
+    assert main(["log", "info", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "run.001.mcap:" in out
+    assert "run.002.mcap.part is still being written by a run in progress" in out
+    log.close()
+    lock.close()
