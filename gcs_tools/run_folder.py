@@ -50,10 +50,9 @@ def claim(out: Path, option: str = "--out"):
     try:
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        lock.seek(0)
-        holder = lock.read().strip() or "unknown"
+        pid = _recorded_pid(lock)
         lock.close()
-        raise FolderError(f"{out} is in use by another run (process {holder}); wait for it "
+        raise FolderError(f"{out} is in use by another run (process {pid}); wait for it "
                           f"to finish or give another {option}") from None
     lock.seek(0)
     lock.truncate()
@@ -62,8 +61,16 @@ def claim(out: Path, option: str = "--out"):
     return lock
 
 
+def _recorded_pid(lock) -> str:
+    """The process id the holder wrote into the lock file."""
+    lock.seek(0)
+    return lock.read().strip() or "unknown"
+
+
 def holder(out: Path) -> str | None:
-    """The process id of the run writing in `out` now, or None when no run holds it."""
+    """The process id of the run writing in `out` now, or None when no run holds it. An flock
+    can only be tested by taking it: a shared one is held for an instant, and a run claiming
+    the folder in that instant is refused (once; it may simply be started again)."""
     try:
         lock = open(out / LOCK_NAME)
     except OSError:
@@ -72,7 +79,7 @@ def holder(out: Path) -> str | None:
         try:
             fcntl.flock(lock, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except BlockingIOError:
-            return lock.read().strip() or "unknown"
+            return _recorded_pid(lock)
         fcntl.flock(lock, fcntl.LOCK_UN)
         return None
 
