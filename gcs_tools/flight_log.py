@@ -279,10 +279,11 @@ def unfinished_log(folder: Path) -> str | None:
     """One line on a folder's unfinished log (NAME.mcap.part, or the part a rolled-over log is
     writing), None if it has none: a run still writing it (the folder's lock is held) or a run
     that did not finish."""
-    parts = sorted(folder.glob("*.mcap.part"))
+    parts = list(folder.glob("*.mcap.part"))
     if not parts:
         return None
-    part = parts[-1]
+    part = max(parts, key=lambda p: p.stat().st_mtime)  # the newest: one a run is writing, not
+    # an older one kept aside (NAME.<when>.mcap.part sorts after NAME.002.mcap.part)
     salvage = f"`autogyro log recover {part}`"
     pid = run_folder.holder(folder)
     if pid is not None:

@@ -73,3 +73,18 @@ def test_log_info_of_a_rolled_over_run_in_progress_names_the_part_being_written(
     assert "run.002.mcap.part is still being written by a run in progress" in out
     log.close()
     lock.close()
+
+
+def test_the_part_being_written_is_named_not_an_older_one_kept_aside(tmp_path, capsys):
+    kept = tmp_path / "run.20200101-000000.mcap.part"  # a killed run's, moved aside
+    kept.write_bytes(b"")
+    os.utime(kept, (1e9, 1e9))
+    lock = claim(tmp_path)
+    log = FlightLog(tmp_path / "run.mcap", {"run": {"seed": "1"}}, split_s=2.0)
+    for k in range(25):  # run.001.mcap finished, run.002.mcap.part being written
+        log.record("/truth", k * STEP_NS, {"t_s": k * STEP_NS / 1e9})
+        log.flush()
+    assert main(["log", "info", str(tmp_path)]) == 0
+    assert "run.002.mcap.part is still being written" in capsys.readouterr().out
+    log.close()
+    lock.close()
